@@ -1,0 +1,300 @@
+"""The stateful evaluator of one sensor: the paper's SGE loop around the pure formulas."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval import formulas as F
+from sgeval._validation import as_finite_array, check_choice
+from sgeval.errors import ConfigError, InputError, LifecycleError, describe
+from sgeval.evaluators import _kernel as K
+from sgeval.evaluators.constants import (
+    CommonConstants,
+    PreviousConstants,
+    ProposedConstants,
+    PrototypeConstants,
+    constants_for,
+)
+from sgeval.predictors import check_predictor, make_predictor, predict_sequence
+
+__all__ = ["METHODS", "Evaluation", "SensorEvaluator"]
+
+METHODS = ("previous", "prototype", "proposed")
+FloatArray = NDArray[np.float64]
+
+
+class Evaluation(NamedTuple):
+    """The evaluation of one input (floats) or of a whole action (arrays of shape ``(n,)``).
+
+    ``EC`` and ``EF`` are NaN for the previous method, which has neither, and ``dG``
+    is NaN for the previous and prototype methods, which do not use the error trend.
+    """
+
+    psi: Any
+    """Sensor input."""
+    f: Any
+    """Forecast made before the input arrived (Eq. 6)."""
+    D: Any
+    """Signed prediction error ``psi - f`` (Eq. 5)."""
+    dG: Any
+    """Change of the average prediction error (Eq. 13); NaN for the methods that do not use it."""
+    ES: Any
+    """Magnitude index (Eq. 1)."""
+    EP: Any
+    """Predictability index (Eq. 4, or Eq. 16 from EC and EF)."""
+    ET: Any
+    """Time-variation index (Eq. 7)."""
+    EC: Any
+    """Curiosity index (Eq. 14 or 17)."""
+    EF: Any
+    """Fear index (Eq. 15 or 18)."""
+    E: Any
+    """Sensor evaluation (Eq. 9)."""
+
+
+class SensorEvaluator:
+    """Self-generating evaluation of one sensor.
+
+    Lifecycle, per action: :meth:`begin_action` (resets the predictor, as in the
+    paper), :meth:`observe` for each input, :meth:`end_action` for the reward.
+    :meth:`evaluate_action` does all three for a whole action in compiled code.
+    Stream state (habituation ``delta``, the no-change counter ``d`` and the
+    window of past errors for ``dG``) carries across actions; :meth:`reset`
+    restores the initial state.
+
+    Args:
+        method: ``"proposed"`` (curiosity + fear, Eqs. 12-16), ``"prototype"``
+            (Eqs. 17-18) or ``"previous"`` (Eq. 4).
+        predictor: a name (``"svr"``, ``"krr"``, ``"rls"``, ``"last"``, ``"mean"``; see
+            :mod:`sgeval.predictors`) or any object with ``reset()``,
+            ``predict_next()`` and ``update(psi)``.
+        constants: the method's constants dataclass; ``None`` takes the paper's defaults.
+
+    Example:
+        >>> import numpy as np
+        >>> ev = SensorEvaluator("proposed", predictor="last")
+        >>> R, rec = ev.evaluate_action(0.5 * np.sin(np.arange(100)))
+        >>> bool(-1.0 <= R <= 1.0), rec.E.shape
+        (True, (100,))
+    """
+
+    def __init__(
+        self,
+        method: str = "proposed",
+        predictor: Any = "svr",
+        constants: CommonConstants | None = None,
+    ) -> None:
+        check_choice("method", method, METHODS)
+        cls = constants_for(method)
+        if constants is None:
+            constants = cls()
+        elif type(constants) is not cls:
+            raise ConfigError(
+                f"constants for method {method!r} must be {cls.__name__}, got {describe(constants)}"
+            )
+        self.method = method
+        self.constants = constants
+        self.predictor = make_predictor(predictor) if isinstance(predictor, str) else predictor
+        check_predictor(self.predictor)
+        self._b = constants.b if isinstance(constants, ProposedConstants) else 1
+        self._init_state()
+
+    # -- state -----------------------------------------------------------------
+    def _init_state(self) -> None:
+        c = self.constants
+        self._state = np.zeros(K.N_STATE, dtype=np.float64)
+        self._state[K.S_DELTA] = c.delta0
+        self._state[K.S_D] = c.d0
+        self._window = np.zeros(self._b, dtype=np.float64)
+        self._in_action = False
+        self._sum_E = 0.0  # plain-mean accumulator of Eq. 10
+        self._mu_E = float("nan")
+        self._n_actions = 0
+
+    def reset(self) -> None:
+        """Restore the initial state (stream and action) and reset the predictor."""
+        self._init_state()
+        self.predictor.reset()
+
+    @property
+    def in_action(self) -> bool:
+        """Whether an action is open (between :meth:`begin_action` and :meth:`end_action`)."""
+        return self._in_action
+
+    @property
+    def n_actions(self) -> int:
+        """Actions completed since the last reset."""
+        return self._n_actions
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue the stream exactly (arrays are copied)."""
+        pred = self.predictor
+        has_sd = callable(getattr(pred, "state_dict", None))
+        return {
+            "method": self.method,
+            "constants": self.constants.to_dict(),
+            "state": self._state.copy(),
+            "window": self._window.copy(),
+            "in_action": self._in_action,
+            "sum_E": self._sum_E,
+            "mu_E": self._mu_E,
+            "n_actions": self._n_actions,
+            "predictor": pred.state_dict() if has_sd else copy.deepcopy(pred),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`state_dict` taken from an evaluator of the same method and constants."""
+        if state.get("method") != self.method:
+            raise ConfigError(
+                f"state_dict method must be {self.method!r}, got {state.get('method')!r}"
+            )
+        if state.get("constants") != self.constants.to_dict():
+            raise ConfigError("state_dict constants differ from this evaluator's constants")
+        window = np.asarray(state["window"], dtype=np.float64)
+        if window.shape != self._window.shape:
+            raise ConfigError(f"state_dict window must have shape {self._window.shape}")
+        self._state = np.asarray(state["state"], dtype=np.float64).copy()
+        self._window = window.copy()
+        self._in_action = bool(state["in_action"])
+        self._sum_E = float(state["sum_E"])
+        self._mu_E = float(state["mu_E"])
+        self._n_actions = int(state["n_actions"])
+        pred_state = state["predictor"]
+        loader = getattr(self.predictor, "load_state_dict", None)
+        if isinstance(pred_state, dict) and callable(loader):
+            loader(pred_state)
+        else:
+            self.predictor = copy.deepcopy(pred_state)
+
+    # -- lifecycle -------------------------------------------------------------
+    def begin_action(self) -> None:
+        """Start an action: reset the predictor and the action's means."""
+        if self._in_action:
+            raise LifecycleError("begin_action() called while an action is open; end it first")
+        self.predictor.reset()
+        self._state[K.S_N] = 0.0
+        self._state[K.S_SUM] = 0.0
+        self._sum_E = 0.0
+        self._mu_E = float("nan")
+        if isinstance(self.constants, ProposedConstants) and self.constants.reset_error_window:
+            self._state[K.S_COUNT] = 0.0
+            self._state[K.S_HEAD] = 0.0
+            self._state[K.S_HAS_P] = 0.0
+        self._in_action = True
+
+    def observe(self, psi: float) -> Evaluation:
+        """Evaluate one input of the open action.
+
+        Raises:
+            LifecycleError: outside an action.
+            InputError: ``psi`` is not a finite real scalar (nothing changes).
+        """
+        if not self._in_action:
+            raise LifecycleError("observe() called outside an action; call begin_action() first")
+        x = _scalar_input(psi)
+        f = np.array([float(self.predictor.predict_next())])
+        rec = self._process(x, f)
+        self.predictor.update(float(x[0]))
+        return Evaluation(*(float(v[0]) for v in rec))
+
+    def end_action(self) -> float:
+        """Close the action and return its reward ``R = 2 mu_E - 1`` (Eqs. 10-11)."""
+        if not self._in_action:
+            raise LifecycleError("end_action() called outside an action")
+        if self._state[K.S_N] == 0:
+            raise LifecycleError("end_action() called before any input was observed")
+        self._in_action = False
+        self._n_actions += 1
+        return float(F.reward(self._mu_E))
+
+    def evaluate_action(self, psis: Any) -> tuple[float, Evaluation]:
+        """Evaluate a whole action: begin, observe every input, end.
+
+        The predictor runs through its compiled ``predict_sequence`` where it has one
+        and the recursions through one compiled kernel, so no Python runs per input.
+        Gives the same records as :meth:`observe` input by input.
+
+        Args:
+            psis: shape ``(n,)``, ``n >= 1``, the action's inputs in arrival order.
+
+        Returns:
+            ``(R, records)``: the reward and an :class:`Evaluation` of arrays of shape ``(n,)``.
+        """
+        x = as_finite_array("psis", psis, ndim=1)
+        if x.shape[0] == 0:
+            raise InputError("psis must hold at least one input, got shape (0,)")
+        self.begin_action()
+        try:
+            f = predict_sequence(self.predictor, x)
+            rec = self._process(x, f)
+        except BaseException:
+            self._in_action = False
+            raise
+        return self.end_action(), rec
+
+    # -- the evaluation --------------------------------------------------------
+    def _process(self, x: FloatArray, f: FloatArray) -> Evaluation:
+        c = self.constants
+        proposed = isinstance(c, ProposedConstants)
+        exponential = isinstance(c, ProposedConstants) and c.error_weights == "exponential"
+        decay = c.error_decay if isinstance(c, ProposedConstants) else 1.0
+        D, mu, delta, d, dG = K.stream_kernel(
+            x,
+            f,
+            self._state,
+            self._window,
+            c.magnitude_input == "abs",
+            c.max_value,
+            c.beta,
+            c.gamma_t,
+            c.no_change_tolerance,
+            exponential,
+            decay,
+        )
+        ES = F.magnitude(mu, delta, max_value=c.max_value, N=c.N, form=c.magnitude_form)
+        ET = F.time_variation(d, k=c.k)
+        if not proposed:
+            dG = np.full_like(D, np.nan)  # only the proposed method uses the error trend
+        if isinstance(c, PreviousConstants):
+            EP = F.predictability(D, S=c.S)
+            EC = EF = np.full_like(D, np.nan)
+        elif isinstance(c, PrototypeConstants):
+            EC = F.curiosity_prototype(D, pC=c.pC, mC=c.mC)
+            EF = F.fear_prototype(D, pF=c.pF, mF=c.mF)
+            EP = F.predictability_from_curiosity_fear(EC, EF)
+        else:
+            assert isinstance(c, ProposedConstants)  # narrows the type for mypy
+            EC = F.curiosity(D, dG, pC1=c.pC1, mC1=c.mC1, pC2=c.pC2, mC2=c.mC2)
+            EF = F.fear(D, dG, pF=c.pF, mF1=c.mF1, mF2=c.mF2, form=c.fear_form)
+            EP = F.predictability_from_curiosity_fear(EC, EF)
+        E = F.integrate(ES, EP, ET)
+        self._update_mean(E)
+        return Evaluation(x, f, D, dG, ES, EP, ET, EC, EF, E)
+
+    def _update_mean(self, E: FloatArray) -> None:
+        n_before = int(self._state[K.S_N]) - E.shape[0]
+        g = self.constants.gamma_e
+        if g is None:
+            # Sequential sum, as the input-by-input path accumulates it.
+            sums = np.cumsum(np.concatenate(([self._sum_E], E)))
+            self._sum_E = float(sums[-1])
+            self._mu_E = self._sum_E / (n_before + E.shape[0])
+        else:
+            means = K.ema_continue(E, self._mu_E, n_before > 0, g)
+            self._mu_E = float(means[-1])
+
+    def __repr__(self) -> str:
+        return (
+            f"SensorEvaluator(method={self.method!r}, predictor={self.predictor!r}, "
+            f"constants={self.constants!r})"
+        )
+
+
+def _scalar_input(psi: Any) -> FloatArray:
+    if isinstance(psi, bool) or np.ndim(psi) != 0:
+        raise InputError(f"psi must be a real scalar, got {describe(psi)}")
+    return as_finite_array("psi", np.reshape(np.asarray(psi), (1,)), ndim=1)

@@ -1,0 +1,1 @@
+"""sgeval.experiments."""

@@ -1,0 +1,182 @@
+"""Equations of the proposed method: curiosity and fear from the prediction error
+and its trend, Eqs. 12-16.
+
+All functions are pure and vectorised and emit no warnings for finite input.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sgeval._validation import check_choice, check_interval, check_positive, check_probability
+
+__all__ = [
+    "average_prediction_error",
+    "curiosity",
+    "error_weights",
+    "fear",
+    "predictability_from_curiosity_fear",
+    "prediction_error_change",
+]
+
+FloatArray = NDArray[np.float64]
+WeightScheme = Literal["linear", "exponential"]
+FearForm = Literal["multiplicative", "additive", "literal"]
+
+
+def error_weights(m: int, *, scheme: WeightScheme = "linear", decay: float = 0.9) -> FloatArray:
+    """Weights ``w_1..w_m`` of Eq. 12, oldest error first, newest weighted most.
+
+    Ambiguity A3: ``"linear"`` (default) gives ``w_j = j``; ``"exponential"`` gives
+    ``w_j = decay ** (m - j)`` with ``decay`` in (0, 1].
+
+    Example:
+        >>> error_weights(3).tolist()
+        [1.0, 2.0, 3.0]
+        >>> error_weights(3, scheme="exponential", decay=0.5).tolist()
+        [0.25, 0.5, 1.0]
+    """
+    check_choice("scheme", scheme, ("linear", "exponential"))
+    if scheme == "linear":
+        return np.arange(1, m + 1, dtype=np.float64)
+    decay = check_interval("decay", decay, 0.0, 1.0, low_open=True)
+    return np.asarray(decay ** np.arange(m - 1, -1, -1, dtype=np.float64), dtype=np.float64)
+
+
+def average_prediction_error(
+    errors: ArrayLike, *, scheme: WeightScheme = "linear", decay: float = 0.9
+) -> FloatArray:
+    """Eq. 12: the average prediction error ``P``, a weighted mean of the last errors.
+
+    Args:
+        errors: shape ``(..., m)``, the last ``m <= b`` signed errors, oldest first.
+        scheme: weights of Eq. 12 (ambiguity A3), see :func:`error_weights`.
+        decay: decay of the exponential scheme.
+
+    Returns:
+        shape ``(...)``.
+
+    Example:
+        >>> float(average_prediction_error([0.0, 3.0]))
+        2.0
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    w = error_weights(e.shape[-1], scheme=scheme, decay=decay)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.asarray((e * w).sum(axis=-1) / w.sum(), dtype=np.float64)
+
+
+def prediction_error_change(P: ArrayLike, P_prev: ArrayLike) -> FloatArray:
+    """Eq. 13: the change of the average prediction error, ``dG = P(n) - P(n-1)``.
+
+    Example:
+        >>> float(prediction_error_change(0.5, 0.25))
+        0.25
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.asarray(np.asarray(P, np.float64) - np.asarray(P_prev, np.float64))
+
+
+def _bump(x: FloatArray, centre: float, width: float) -> FloatArray:
+    with np.errstate(over="ignore", under="ignore"):
+        z = (x - centre) / width
+        return np.asarray(np.exp(-0.5 * z * z), dtype=np.float64)
+
+
+def curiosity(
+    D: ArrayLike,
+    dG: ArrayLike,
+    *,
+    pC1: float = 1.0,
+    mC1: float = 1.0,
+    pC2: float = 0.05,
+    mC2: float = 0.05,
+) -> FloatArray:
+    """Eq. 14: the curiosity index ``EC`` in [0, 1], two Gaussian bumps.
+
+    ``EC = 0.5 * exp(-(|D| - pC1)^2 / (2 mC1^2)) + 0.5 * exp(-(|dG| - pC2)^2 / (2 mC2^2))``:
+    high when the error and its change are moderate (the predictor is still
+    learning), low when both are near zero (learnt) or both large (unlearnable).
+
+    Args:
+        D: signed prediction error, any shape.
+        dG: change of the average prediction error (Eq. 13), broadcastable with ``D``.
+        pC1, mC1: centre and width (> 0) of the bump on ``|D|``.
+        pC2, mC2: centre and width (> 0) of the bump on ``|dG|`` (ambiguity A2).
+
+    Example (Table 1, all constants 1):
+        >>> round(float(curiosity(0.0, 0.0, pC1=1, mC1=1, pC2=1, mC2=1)), 2)
+        0.61
+    """
+    mC1 = check_positive("mC1", mC1)
+    mC2 = check_positive("mC2", mC2)
+    a = _bump(np.abs(np.asarray(D, np.float64)), float(pC1), mC1)
+    b = _bump(np.abs(np.asarray(dG, np.float64)), float(pC2), mC2)
+    return np.asarray(0.5 * a + 0.5 * b, dtype=np.float64)
+
+
+def fear(
+    D: ArrayLike,
+    dG: ArrayLike,
+    *,
+    pF: float = 0.35,
+    mF1: float = 20.0,
+    mF2: float = 25.0,
+    form: FearForm = "multiplicative",
+) -> FloatArray:
+    """Eq. 15: the fear index ``EF`` in [0, 1] from the signed ``D`` and ``dG``.
+
+    Ambiguity A1, ``form``:
+
+    * ``"multiplicative"`` (default, reproduces all 25 cells of Table 2):
+      ``(pF * exp(-(D - dG)^2 / mF1) + (1 - pF)) * exp(-(D + dG)^2 / mF2)``.
+    * ``"additive"``:
+      ``pF * exp(-((D - dG)^2 + (D + dG)^2) / mF1) + (1 - pF) * exp(-(D + dG)^2 / mF2)``
+      (equal to the default when ``mF1 == mF2``).
+    * ``"literal"``: ``pF * exp(-(D - dG)^2 / mF1) + (1 - pF) * exp(-(D + dG)^2 / mF2)``, the
+      extracted text read literally; it misses Table 2 by up to 0.75.
+
+    Args:
+        D: signed prediction error, any shape.
+        dG: change of the average prediction error, broadcastable with ``D``.
+        pF: weight in [0, 1] of the opposite-sign term; ``1 - pF`` bounds fear when
+            the error is large but shrinking.
+        mF1, mF2: widths (> 0).
+        form: see above.
+
+    Example (Table 2: pF = 0.75, mF1 = mF2 = 15):
+        >>> round(float(fear(6.0, -6.0, pF=0.75, mF1=15, mF2=15)), 2)
+        0.25
+    """
+    pF = check_probability("pF", pF)
+    mF1 = check_positive("mF1", mF1)
+    mF2 = check_positive("mF2", mF2)
+    check_choice("form", form, ("multiplicative", "additive", "literal"))
+    d = np.asarray(D, np.float64)
+    g = np.asarray(dG, np.float64)
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        diff2 = (d - g) ** 2
+        sum2 = (d + g) ** 2
+        same = np.exp(-sum2 / mF2)
+        if form == "multiplicative":
+            out = (pF * np.exp(-diff2 / mF1) + (1.0 - pF)) * same
+        elif form == "additive":
+            out = pF * np.exp(-(diff2 + sum2) / mF1) + (1.0 - pF) * same
+        else:
+            out = pF * np.exp(-diff2 / mF1) + (1.0 - pF) * same
+    # (d - g)**2 of two huge finite values can be inf - inf = nan only if both are inf;
+    # finite inputs give +inf at worst, and exp(-inf) = 0.
+    return np.asarray(out, dtype=np.float64)
+
+
+def predictability_from_curiosity_fear(EC: ArrayLike, EF: ArrayLike) -> FloatArray:
+    """Eq. 16: the predictability perspective ``EP = (EC + EF) / 2``.
+
+    Example:
+        >>> float(predictability_from_curiosity_fear(1.0, 0.5))
+        0.75
+    """
+    return np.asarray(0.5 * (np.asarray(EC, np.float64) + np.asarray(EF, np.float64)))

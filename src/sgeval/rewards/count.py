@@ -1,0 +1,99 @@
+"""Count-based exploration bonus ``1 / sqrt(n(s))`` over a table of visit counts."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval.errors import ConfigError, InputError, describe
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+
+__all__ = ["CountReward", "default_key"]
+
+
+def default_key(obs: Any) -> Hashable:
+    """The table key of one observation: an int for a scalar integer observation
+    (Discrete), else the tuple of the array's values (flattened)."""
+    arr = np.asarray(obs)
+    if arr.ndim == 0 and np.issubdtype(arr.dtype, np.integer):
+        return int(arr)
+    return tuple(arr.ravel().tolist())
+
+
+class CountReward(IntrinsicReward):
+    """Bonus ``1 / sqrt(n(s'))`` for reaching state ``s'`` (the transition's ``next_obs``).
+
+    When counting happens: :meth:`update` increments the counts of the batch's
+    ``next_obs``; :meth:`compute` does not change them and returns
+    ``1 / sqrt(n + 1)``, ``n`` being the count from earlier updates, so the count
+    includes the current visit and a never-seen state gives 1. Two visits to the
+    same new state within one batch therefore both get 1.
+
+    Component: ``"count"``, the count ``n + 1`` used for each transition.
+
+    Args:
+        key: maps one observation to a hashable table key (default
+            :func:`default_key`).
+        weight, decay, normalize: see :class:`~sgeval.rewards.base.IntrinsicReward`.
+    """
+
+    name: ClassVar[str] = "count"
+    component_names: ClassVar[tuple[str, ...]] = ("count",)
+
+    def __init__(
+        self,
+        *,
+        key: Callable[[Any], Hashable] | None = None,
+        weight: float = 1.0,
+        decay: float = 0.0,
+        normalize: bool = False,
+    ) -> None:
+        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        if key is not None and not callable(key):
+            raise ConfigError(f"key must be callable, got {describe(key)}")
+        self.key = key
+        self._counts: dict[Hashable, int] = {}
+
+    @property
+    def counts(self) -> dict[Hashable, int]:
+        """A copy of the visit table ``key -> count``."""
+        return dict(self._counts)
+
+    def _key(self, obs: Any) -> Hashable:
+        key = (self.key or default_key)(obs)
+        try:
+            hash(key)
+        except TypeError as exc:
+            raise InputError(f"key(obs) must be hashable, got {describe(key)}") from exc
+        return key
+
+    def _reset(self, seed: int) -> None:
+        self._counts = {}
+
+    def _compute(
+        self, batch: TransitionBatch
+    ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+        n = np.ones((batch.n_steps, batch.n_envs), dtype=np.float64)
+        valid = batch.valid_mask
+        for t in range(batch.n_steps):
+            for e in range(batch.n_envs):
+                if valid[t, e]:
+                    n[t, e] += self._counts.get(self._key(batch.next_obs[t, e]), 0)
+        return 1.0 / np.sqrt(n), {"count": n}
+
+    def _update(self, batch: TransitionBatch) -> None:
+        valid = batch.valid_mask
+        for t in range(batch.n_steps):
+            for e in range(batch.n_envs):
+                if valid[t, e]:
+                    k = self._key(batch.next_obs[t, e])
+                    self._counts[k] = self._counts.get(k, 0) + 1
+
+    def _state_dict(self) -> dict[str, Any]:
+        return {"counts": list(self._counts.items())}
+
+    def _load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self._counts = {k: int(v) for k, v in state["counts"]}
