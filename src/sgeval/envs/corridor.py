@@ -8,10 +8,9 @@ import numpy as np
 from gymnasium import spaces
 
 from sgeval._validation import check_finite_scalar
-from sgeval.envs._base import SensorEnv, check_max_steps
+from sgeval.envs._base import SensorEnv, check_max_steps, check_reset_options
 from sgeval.envs.layouts import CORRIDOR_DEFAULT, GRID_CHARS, Cell, LayoutError, as_layout
 from sgeval.envs.sensors import resolve_amplitudes, vibration_signal
-from sgeval.errors import ConfigError, describe
 
 __all__ = ["VibrationCorridor"]
 
@@ -101,8 +100,7 @@ class VibrationCorridor(SensorEnv[np.int64]):
         """Start a run at ``S``. ``options`` is accepted for the Gymnasium API and must be
         empty or None."""
         super().reset(seed=seed)
-        if options:
-            raise ConfigError(f"options: VibrationCorridor takes no reset options, got {describe(options)}")
+        check_reset_options(options, ())
         self.cell = self._layout.start
         self.steps = 0
         self._done = False

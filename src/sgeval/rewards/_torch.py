@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import importlib
+import itertools
 from collections.abc import Iterator, Mapping
 from typing import Any
 
@@ -51,7 +52,7 @@ def build_mlp(sizes: list[int], generator: Any, *, final_activation: bool = Fals
     torch = import_torch()
     nn = torch.nn
     layers: list[Any] = []
-    for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+    for i, (fan_in, fan_out) in enumerate(itertools.pairwise(sizes)):
         layer = nn.utils.skip_init(nn.Linear, fan_in, fan_out, dtype=torch.float32)
         bound = 1.0 / float(fan_in) ** 0.5
         with torch.no_grad():

@@ -110,8 +110,9 @@ class RNDReward(IntrinsicReward):
     def _inputs(self, next_obs: NDArray[Any]) -> NDArray[np.float32]:
         x = self._obs_enc(next_obs, "next_obs").astype(np.float64)
         if self.normalize_obs:
-            x = np.clip((x - self._obs_mean) / np.sqrt(self._obs_var + 1e-8), -self.obs_clip,
-                        self.obs_clip)
+            x = np.clip(
+                (x - self._obs_mean) / np.sqrt(self._obs_var + 1e-8), -self.obs_clip, self.obs_clip
+            )
         return x.astype(np.float32)
 
     def _errors(self, torch: Any, x: Any) -> Any:

@@ -1,0 +1,171 @@
+"""Self-Generating Evaluation (Okada and Kurashige 2025) as an intrinsic reward."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval._validation import as_finite_array, check_choice
+from sgeval.errors import ConfigError, InputError, describe
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+
+__all__ = ["SGEReward"]
+
+
+class SGEReward(IntrinsicReward):
+    """The SGE reward ``R`` in ``[-1, 1]`` of each action, from the sensor inputs it produced.
+
+    One :class:`~sgeval.SensorEvaluator` per environment is created in :meth:`reset`
+    (``n_envs`` given there, or taken from the first batch). For every valid
+    transition, the sensor inputs that arrived during the action, shape
+    ``(n_inputs,)``, are evaluated by that environment's evaluator
+    (``evaluate_action``) and the reward is its ``R``. The inputs are found, in this
+    order: ``sensor_fn(next_obs, info)`` when ``sensor_fn`` is given; else the batch's
+    ``sensors[step, env]``; else ``info[sensor_key]``.
+
+    SGE evaluates a *stream*: each evaluator's state (habituation, the no-change
+    counter, the window of past prediction errors) advances as inputs arrive. So
+    :meth:`compute` consumes the stream: call it exactly once per transition, in time
+    order (steps in order, envs independent). :meth:`update` learns nothing (the
+    predictor already learns inside each action, as in the paper) and only advances
+    the decay counter.
+
+    Components (per transition): ``"curiosity"`` (mean EC over the action's inputs),
+    ``"fear"`` (mean EF), ``"E"`` (mean E, Eq. 9) and ``"R"`` (the raw reward). EC
+    and EF are NaN for ``method="previous"``, which has neither. In the paper's
+    scale, *low* EF means strong fear (avoid), high EC means strong curiosity.
+
+    Args:
+        method: ``"proposed"``, ``"prototype"`` or ``"previous"``.
+        predictor: a predictor name (``"svr"``, ...) or a predictor object; an object
+            is deep-copied for every environment at each :meth:`reset`.
+        constants: the method's constants dataclass (``None``: the paper's defaults).
+        sensor_key: key of the sensor inputs in the info dict.
+        sensor_fn: optional ``(next_obs, info) -> inputs (n_inputs,)``.
+        weight, decay, normalize: see :class:`~sgeval.rewards.base.IntrinsicReward`.
+    """
+
+    name: ClassVar[str] = "sge"
+    component_names: ClassVar[tuple[str, ...]] = ("curiosity", "fear", "E", "R")
+
+    def __init__(
+        self,
+        method: str = "proposed",
+        predictor: Any = "svr",
+        constants: Any = None,
+        *,
+        sensor_key: str = "sensor",
+        sensor_fn: Callable[[Any, Mapping[str, Any]], Any] | None = None,
+        weight: float = 1.0,
+        decay: float = 0.0,
+        normalize: bool = False,
+    ) -> None:
+        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        from sgeval.evaluators import METHODS, constants_for
+        from sgeval.predictors import PREDICTORS, check_predictor
+
+        self.method = check_choice("method", method, METHODS)
+        if isinstance(predictor, str):
+            check_choice("predictor", predictor, tuple(PREDICTORS))
+        else:
+            check_predictor(predictor)
+        self.predictor = predictor
+        cls = constants_for(method)
+        if constants is not None and type(constants) is not cls:
+            raise ConfigError(
+                f"constants for method {method!r} must be {cls.__name__}, got {describe(constants)}"
+            )
+        self.constants = constants
+        if not isinstance(sensor_key, str):
+            raise ConfigError(f"sensor_key must be a str, got {describe(sensor_key)}")
+        self.sensor_key = sensor_key
+        if sensor_fn is not None and not callable(sensor_fn):
+            raise ConfigError(f"sensor_fn must be callable, got {describe(sensor_fn)}")
+        self.sensor_fn = sensor_fn
+        self._evaluators: list[Any] = []
+
+    @property
+    def evaluators(self) -> tuple[Any, ...]:
+        """The per-environment evaluators (empty before the first batch if ``n_envs``
+        was not given to :meth:`reset`)."""
+        return tuple(self._evaluators)
+
+    def _make_evaluators(self, n_envs: int) -> None:
+        from sgeval.evaluators import SensorEvaluator
+
+        self._evaluators = [
+            SensorEvaluator(
+                method=self.method,
+                predictor=(
+                    self.predictor
+                    if isinstance(self.predictor, str)
+                    else copy.deepcopy(self.predictor)
+                ),
+                constants=self.constants,
+            )
+            for _ in range(n_envs)
+        ]
+        for ev in self._evaluators:
+            ev.reset()
+        self._n_envs = n_envs
+
+    def _reset(self, seed: int) -> None:
+        # SGE draws no random numbers; the seed is kept for the state_dict only.
+        self._evaluators = []
+        if self._n_envs is not None:
+            self._make_evaluators(self._n_envs)
+
+    def _inputs(self, batch: TransitionBatch, t: int, e: int) -> NDArray[np.float64]:
+        field = f"sensor inputs of transition (step {t}, env {e})"
+        if self.sensor_fn is not None:
+            raw = self.sensor_fn(batch.next_obs[t, e], batch.info(t, e))
+        elif batch.sensors is not None:
+            raw = batch.sensors[t, e]
+        else:
+            info = batch.info(t, e)
+            if self.sensor_key not in info:
+                raise InputError(
+                    f"{field}: batch.sensors is None and info has no key {self.sensor_key!r} "
+                    f"(keys: {sorted(info)}); pass sensors, sensor_key or sensor_fn"
+                )
+            raw = info[self.sensor_key]
+        return as_finite_array(field, np.asarray(raw, dtype=np.float64).ravel(), ndim=1)
+
+    def _compute(
+        self, batch: TransitionBatch
+    ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+        if not self._evaluators:
+            self._make_evaluators(batch.n_envs)
+        if batch.n_envs != len(self._evaluators):
+            raise InputError(
+                f"batch must have n_envs = {len(self._evaluators)} (one evaluator per env), "
+                f"got n_envs = {batch.n_envs}"
+            )
+        shape = (batch.n_steps, batch.n_envs)
+        comps = {name: np.full(shape, np.nan) for name in self.component_names}
+        valid = batch.valid_mask
+        for t in range(batch.n_steps):
+            for e in range(batch.n_envs):
+                if not valid[t, e]:
+                    continue
+                R, rec = self._evaluators[e].evaluate_action(self._inputs(batch, t, e))
+                comps["R"][t, e] = R
+                comps["E"][t, e] = np.mean(rec.E)
+                # EC/EF are all NaN for "previous": plain mean keeps the NaN, no warning.
+                comps["curiosity"][t, e] = np.mean(rec.EC)
+                comps["fear"][t, e] = np.mean(rec.EF)
+        return comps["R"].copy(), comps
+
+    def _state_dict(self) -> dict[str, Any]:
+        return {"evaluators": [copy.deepcopy(ev.state_dict()) for ev in self._evaluators]}
+
+    def _load_state_dict(self, state: Mapping[str, Any]) -> None:
+        states = list(state["evaluators"])
+        if states and len(states) != len(self._evaluators):
+            self._make_evaluators(len(states))
+        for ev, st in zip(self._evaluators, states, strict=True):
+            ev.load_state_dict(st)
