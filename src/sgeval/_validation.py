@@ -92,9 +92,21 @@ def as_finite_array(name: str, value: Any, *, ndim: int | None = None) -> NDArra
     """Convert ``value`` to a float64 array, or raise if it is non-numeric, non-finite or
     of the wrong number of dimensions."""
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be numeric, got {describe(value)}") from exc
+    # Only real numbers: no strings, bytes, booleans, complex numbers or objects.
+    if raw.dtype.kind not in "iuf":
+        if raw.dtype.kind == "O":
+            try:
+                raw = raw.astype(np.float64)
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"{name} must be real numbers, got {describe(value)}") from exc
+        else:
+            raise InputError(
+                f"{name} must be real numbers, got {describe(value)} of dtype {raw.dtype}"
+            )
+    arr = raw.astype(np.float64, copy=False)
     if ndim is not None and arr.ndim != ndim:
         raise InputError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -1,1 +1,5 @@
-"""sgeval.agents."""
+"""Learning agents used by the experiments."""
+
+from sgeval.agents.qlearning import QLearningAgent
+
+__all__ = ["QLearningAgent"]

@@ -52,7 +52,9 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         if self._done:
             raise LifecycleError("step() called after the episode ended; call reset() first")
         if isinstance(action, bool) or not self.action_space.contains(action):
-            raise InputError(f"action must be an element of {self.action_space}, got {describe(action)}")
+            raise InputError(
+                f"action must be an element of {self.action_space}, got {describe(action)}"
+            )
         return int(action)
 
     @property
@@ -60,7 +62,7 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         """The layout in use."""
         return self._layout
 
-    def render(self) -> str | None:  # type: ignore[override]
+    def render(self) -> str | None:
         """``render_mode="ansi"``: the layout with the agent drawn as ``A``; else None."""
         if self.render_mode != "ansi":
             return None

@@ -48,12 +48,13 @@ def parse_layout_list(layouts: Any, *, allowed: str = GRID_CHARS) -> tuple[Layou
             "layouts looks like a single layout (a list of row strings); pass a list of "
             "layouts, e.g. layouts=[rows]"
         )
-    out = []
+    out: list[Layout] = []
     for i, item in enumerate(layouts):
         lay = as_layout(item, name=f"layouts[{i}]", allowed=allowed)
         if out and lay.shape != out[0].shape:
+            label = f"layouts[{i}]" + ("" if lay.name == f"layouts[{i}]" else f" ({lay.name!r})")
             raise ConfigError(
-                f"layouts[{i}] ({lay.name!r}) has shape {lay.shape}, expected {out[0].shape} "
+                f"{label} has shape {lay.shape}, expected {out[0].shape} "
                 f"(the shape of layouts[0]): all layouts share one observation space"
             )
         out.append(lay)
@@ -94,8 +95,12 @@ class VibrationGrid(SensorEnv[np.int64]):
     Info (reset and step): ``sensor`` float64 ``(n_inputs,)``, ``vibration``, ``cell``
     ``(row, col)``, ``trial``, ``layout_index``, ``steps``, ``wall_hit``.
 
-    Reset options: ``{"trial": k}`` makes this reset start trial ``k`` (to resume an
-    experiment); the counter goes on from there.
+    Trial counter: ``reset()`` starts trial ``trial + 1``; ``reset(seed=s)`` starts a new
+    experiment at trial 1 (seed once, at the start, as Gymnasium recommends: seeding
+    every trial would keep the counter at 1 and the layout would never change);
+    ``reset(options={"trial": k})`` (with or without a seed) starts trial ``k``, to
+    resume an experiment; the counter goes on from there. :attr:`trial` is the current
+    trial (0 before the first reset).
     """
 
     def __init__(
@@ -121,8 +126,8 @@ class VibrationGrid(SensorEnv[np.int64]):
             ]
         self.layouts = parse_layout_list(layouts)
         self.switch_after = check_int("switch_after", switch_after, minimum=1)
-        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = (
-            check_rewards(goal_reward, step_reward, wall_reward, reward_mode)
+        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = check_rewards(
+            goal_reward, step_reward, wall_reward, reward_mode
         )
         self.max_steps = check_max_steps(max_steps)
         self._init_sensor_args(n_inputs, signal, period)
@@ -166,11 +171,20 @@ class VibrationGrid(SensorEnv[np.int64]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.int64, dict[str, Any]]:
-        """Start the next trial (or trial ``options["trial"]``) at the layout's ``S``."""
+        """Start the next trial at the layout's ``S``.
+
+        Args:
+            seed: reseeds the sensor RNG and restarts the count at trial 1.
+            options: ``{"trial": k}`` starts trial ``k`` instead (``k >= 1``).
+        """
         super().reset(seed=seed)
         opts = check_reset_options(options, ("trial",))
         if "trial" in opts:
             self.trial = check_int("options['trial']", opts["trial"], minimum=1)
+        elif seed is not None:
+            # A seeded reset re-initialises the environment (the Gymnasium convention:
+            # seed once, at the start): same seed, same trials, same layouts.
+            self.trial = 1
         else:
             self.trial += 1
         self.layout_index = self.layout_for_trial(self.trial)
@@ -197,4 +211,10 @@ class VibrationGrid(SensorEnv[np.int64]):
             wall_reward=self.wall_reward,
             reward_mode=self.reward_mode,
         )
-        return np.int64(self._layout.index(cell)), reward, terminated, truncated, self._info(wall_hit)
+        return (
+            np.int64(self._layout.index(cell)),
+            reward,
+            terminated,
+            truncated,
+            self._info(wall_hit),
+        )

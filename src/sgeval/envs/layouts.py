@@ -27,6 +27,7 @@ each satisfies).
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -279,7 +280,9 @@ def parse_layout(rows: Any, *, name: str = "layout", allowed: str = GRID_CHARS) 
     if not isinstance(name, str):
         raise ConfigError(f"name must be a str, got {describe(name)}")
     if not isinstance(allowed, str) or not set(allowed) <= set(KNOWN_CHARS):
-        raise ConfigError(f"allowed must be a str of characters from {KNOWN_CHARS!r}, got {allowed!r}")
+        raise ConfigError(
+            f"allowed must be a str of characters from {KNOWN_CHARS!r}, got {allowed!r}"
+        )
     if "S" not in allowed or "G" not in allowed:
         raise ConfigError(f"allowed must contain 'S' and 'G', got {allowed!r}")
     if isinstance(rows, Layout):
@@ -406,8 +409,8 @@ def is_path(layout: Layout, path: Sequence[Cell]) -> bool:
     """Whether ``path`` goes from start to goal through free, 4-adjacent cells."""
     if len(path) == 0 or tuple(path[0]) != layout.start or tuple(path[-1]) != layout.goal:
         return False
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        if layout.is_wall(tuple(b)) or abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
+    for a, b in itertools.pairwise(path):
+        if layout.is_wall((int(b[0]), int(b[1]))) or abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
             return False
     return True
 
@@ -419,7 +422,7 @@ def path_actions(path: Sequence[Cell]) -> list[int]:
         ConfigError: two consecutive cells are not 4-neighbours.
     """
     actions = []
-    for i, (a, b) in enumerate(zip(path[:-1], path[1:], strict=True)):
+    for i, (a, b) in enumerate(itertools.pairwise(path)):
         delta = (b[0] - a[0], b[1] - a[1])
         if delta not in ACTION_DELTAS:
             raise ConfigError(f"path: cells {i} {tuple(a)} and {i + 1} {tuple(b)} are not adjacent")

@@ -94,8 +94,8 @@ class NoisyTVGrid(SensorEnv[Any]):
     ) -> None:
         raw = NOISY_TV_DEFAULT if layout is None else layout
         self._layout = as_layout(raw, name="noisy_tv", allowed=NOISY_TV_CHARS)
-        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = (
-            check_rewards(goal_reward, step_reward, wall_reward, reward_mode)
+        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = check_rewards(
+            goal_reward, step_reward, wall_reward, reward_mode
         )
         self.max_steps = check_max_steps(max_steps)
         self._init_sensor_args(n_inputs, signal, period)
@@ -103,7 +103,9 @@ class NoisyTVGrid(SensorEnv[Any]):
         self.learnable_period = check_positive("learnable_period", learnable_period)
         self.learnable_phase = check_choice("learnable_phase", learnable_phase, LEARNABLE_PHASES)
         self.n_tv_features = check_int("n_tv_features", n_tv_features, minimum=0)
-        self.tv_feature_scale = check_positive("tv_feature_scale", tv_feature_scale, allow_zero=True)
+        self.tv_feature_scale = check_positive(
+            "tv_feature_scale", tv_feature_scale, allow_zero=True
+        )
         self.obs_mode = check_choice("obs_mode", obs_mode, OBS_MODES)
         self._init_render_mode(render_mode)
         n_cells = self._layout.n_cells

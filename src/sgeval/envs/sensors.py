@@ -41,7 +41,7 @@ DEFAULT_AMPLITUDES: Mapping[str, float] = MappingProxyType(
 SIGNALS = ("iid", "per_action")
 
 
-def resolve_amplitudes(value: Any, keys: Iterable[str]) -> Mapping[str, float]:
+def resolve_amplitudes(value: Any, keys: Iterable[str]) -> dict[str, float]:
     """Merge a user ``amplitudes`` mapping over the defaults for ``keys``.
 
     Args:
@@ -50,7 +50,7 @@ def resolve_amplitudes(value: Any, keys: Iterable[str]) -> Mapping[str, float]:
         keys: the zone letters the environment uses.
 
     Returns:
-        A read-only mapping with one amplitude per key.
+        A new dict with one amplitude per key (a plain dict, so environments pickle).
 
     Raises:
         ConfigError: ``value`` is not a mapping, has an unknown key, or a value that is
@@ -59,14 +59,14 @@ def resolve_amplitudes(value: Any, keys: Iterable[str]) -> Mapping[str, float]:
     keys = tuple(keys)
     out = {k: DEFAULT_AMPLITUDES[k] for k in keys}
     if value is None:
-        return MappingProxyType(out)
+        return out
     if not isinstance(value, Mapping):
         raise ConfigError(f"amplitudes must be a mapping such as {out}, got {describe(value)}")
     for key, amp in value.items():
         if key not in out:
             raise ConfigError(f"amplitudes has an unknown key {key!r}; known keys: {keys}")
         out[key] = check_positive(f"amplitudes[{key!r}]", amp, allow_zero=True)
-    return MappingProxyType(out)
+    return out
 
 
 def vibration_signal(

@@ -78,6 +78,12 @@ class MultiSensorEvaluator:
                 raise ConfigError(
                     f"{name} must give one entry per sensor ({self.n_sensors}), got {len(value)}"
                 )
+            objects = [v for v in value if name == "predictor" and not isinstance(v, str)]
+            if len({id(v) for v in objects}) != len(objects):
+                raise ConfigError(
+                    "predictor objects cannot be shared between sensors: the sequence holds "
+                    "the same object more than once"
+                )
             return list(value)
         if name == "predictor":
             if self.n_sensors > 1:

@@ -154,10 +154,15 @@ class SensorEvaluator:
             )
         if state.get("constants") != self.constants.to_dict():
             raise ConfigError("state_dict constants differ from this evaluator's constants")
+        vector = np.asarray(state["state"], dtype=np.float64)
+        if vector.shape != (K.N_STATE,):
+            raise ConfigError(
+                f"state_dict state must have shape ({K.N_STATE},), got {vector.shape}"
+            )
         window = np.asarray(state["window"], dtype=np.float64)
         if window.shape != self._window.shape:
             raise ConfigError(f"state_dict window must have shape {self._window.shape}")
-        self._state = np.asarray(state["state"], dtype=np.float64).copy()
+        self._state = vector.copy()
         self._window = window.copy()
         self._in_action = bool(state["in_action"])
         self._sum_E = float(state["sum_E"])
@@ -295,6 +300,6 @@ class SensorEvaluator:
 
 
 def _scalar_input(psi: Any) -> FloatArray:
-    if isinstance(psi, bool) or np.ndim(psi) != 0:
+    if psi is None or isinstance(psi, bool | np.bool_) or np.ndim(psi) != 0:
         raise InputError(f"psi must be a real scalar, got {describe(psi)}")
     return as_finite_array("psi", np.reshape(np.asarray(psi), (1,)), ndim=1)

@@ -1,1 +1,83 @@
-"""sgeval.experiments."""
+"""The paper's two experiments as a resumable, parallel runner.
+
+* configs: :class:`Table5Config` (1D corridor), :class:`Table9Config` (2D dynamic grid),
+  :class:`SweepConfig` (register readings x methods x seeds);
+* :func:`run_unit`, the pure function behind every unit of work, and :func:`make_units`;
+* :func:`run_experiment`, the runner (local processes or Ray, resumable);
+* named readings of the ambiguity register: :data:`READINGS`, :data:`OPTION_REGISTER`,
+  :func:`with_readings`;
+* :data:`PAPER_RESULTS`, the paper's Tables 5 and 9;
+* :mod:`sgeval.experiments.report` (plots and ``report.md``; imports matplotlib).
+"""
+
+from sgeval.experiments.config import (
+    ExperimentConfig,
+    FrozenMap,
+    SweepConfig,
+    Table5Config,
+    Table9Config,
+    config_from_dict,
+)
+from sgeval.experiments.paper import PAPER_RESULTS, TABLE9_BOUNDS, VIBRATIONS
+from sgeval.experiments.readings import (
+    OPTION_REGISTER,
+    READINGS,
+    OptionEntry,
+    check_readings,
+    describe_register,
+    resolve_preset,
+    with_readings,
+)
+from sgeval.experiments.runner import (
+    BACKENDS,
+    ExperimentResult,
+    load_experiment,
+    package_versions,
+    run_experiment,
+    summarize,
+)
+from sgeval.experiments.units import (
+    Unit,
+    UnitResult,
+    greedy_route,
+    make_constants,
+    make_evaluator,
+    make_predictor_for,
+    make_units,
+    run_unit,
+    unit_seeds,
+)
+
+__all__ = [
+    "BACKENDS",
+    "OPTION_REGISTER",
+    "PAPER_RESULTS",
+    "READINGS",
+    "TABLE9_BOUNDS",
+    "VIBRATIONS",
+    "ExperimentConfig",
+    "ExperimentResult",
+    "FrozenMap",
+    "OptionEntry",
+    "SweepConfig",
+    "Table5Config",
+    "Table9Config",
+    "Unit",
+    "UnitResult",
+    "check_readings",
+    "config_from_dict",
+    "describe_register",
+    "greedy_route",
+    "load_experiment",
+    "make_constants",
+    "make_evaluator",
+    "make_predictor_for",
+    "make_units",
+    "package_versions",
+    "resolve_preset",
+    "run_experiment",
+    "run_unit",
+    "summarize",
+    "unit_seeds",
+    "with_readings",
+]

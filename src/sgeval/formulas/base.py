@@ -79,17 +79,18 @@ def magnitude(
             f"max_value must not be below delta, got max_value={max_value!r} and delta up to "
             f"{float(np.max(delta_a))!r}"
         )
-    width = N * (max_value - delta_a)
-    centre = (max_value + delta_a) / 2.0
     with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+        width = N * (max_value - delta_a)
+        centre = (max_value + delta_a) / 2.0
         offset = mu_a - centre
         if form == "divide":
             # delta == max is the limit of a step at mu = max.
             safe = np.where(width > 0, width, 1.0)
             x = np.where(width > 0, offset / safe, np.sign(offset) * np.inf)
-            x = np.where(np.isnan(x), 0.0, x)
         else:
             x = offset * width
+        # inf - inf or inf * 0 from huge finite constants: take the sigmoid's midpoint.
+        x = np.where(np.isnan(x), 0.0, x)
     return np.asarray(expit(-x), dtype=np.float64)
 
 
@@ -192,7 +193,8 @@ def time_variation(d: ArrayLike, *, k: float = 250.0) -> FloatArray:
     arr = _f64(d)
     if np.any(arr < 0):
         raise InputError(f"d must be >= 0, got a value {float(np.min(arr))!r}")
-    return np.asarray(np.exp(-arr / k), dtype=np.float64)
+    with np.errstate(over="ignore", under="ignore"):
+        return np.asarray(np.exp(-arr / k), dtype=np.float64)
 
 
 def no_change_count_step(

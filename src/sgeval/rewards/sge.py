@@ -87,6 +87,14 @@ class SGEReward(IntrinsicReward):
             raise ConfigError(f"sensor_fn must be callable, got {describe(sensor_fn)}")
         self.sensor_fn = sensor_fn
         self._evaluators: list[Any] = []
+        self._last_records: list[Any] = []
+
+    @property
+    def last_records(self) -> tuple[Any, ...]:
+        """Per env, the :class:`~sgeval.evaluators.Evaluation` (arrays over the inputs) of
+        its most recent evaluated action, or ``None`` if it has none yet: the
+        input-by-input view behind the per-action components."""
+        return tuple(self._last_records)
 
     @property
     def evaluators(self) -> tuple[Any, ...]:
@@ -111,11 +119,13 @@ class SGEReward(IntrinsicReward):
         ]
         for ev in self._evaluators:
             ev.reset()
+        self._last_records = [None] * n_envs
         self._n_envs = n_envs
 
     def _reset(self, seed: int) -> None:
         # SGE draws no random numbers; the seed is kept for the state_dict only.
         self._evaluators = []
+        self._last_records = []
         if self._n_envs is not None:
             self._make_evaluators(self._n_envs)
 
@@ -153,6 +163,7 @@ class SGEReward(IntrinsicReward):
                 if not valid[t, e]:
                     continue
                 R, rec = self._evaluators[e].evaluate_action(self._inputs(batch, t, e))
+                self._last_records[e] = rec
                 comps["R"][t, e] = R
                 comps["E"][t, e] = np.mean(rec.E)
                 # EC/EF are all NaN for "previous": plain mean keeps the NaN, no warning.

@@ -1,0 +1,181 @@
+"""Tabular Q-learning with epsilon-greedy action selection (paper Section 4.2, Table 7)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval._validation import check_finite_scalar, check_int, check_interval, check_probability
+from sgeval.errors import ConfigError, InputError, describe
+
+__all__ = ["QLearningAgent"]
+
+
+class QLearningAgent:
+    """Tabular Q-learning (Watkins) with an epsilon-greedy behaviour policy.
+
+    Update, for a transition ``(s, a, r, s')``::
+
+        target  = r                                  if the episode terminated at s'
+                  r + gamma * max_a' Q(s', a')        otherwise (truncation included)
+        Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
+
+    A truncated episode (the step limit) still bootstraps from ``s'``: only a true
+    terminal state (the goal) has no future value.
+
+    Action selection (:meth:`act`): draw ``u ~ U[0, 1)``; if ``u < epsilon`` take an
+    action uniformly at random among all actions; otherwise take a greedy action,
+    breaking ties uniformly at random among the actions sharing the maximum Q value
+    (so an all-zero table does not always pick action 0). The random number draws, in
+    order: one ``u`` per call, then one integer when exploring, or one integer when
+    there is a tie among the greedy actions. :meth:`greedy` draws nothing and breaks
+    ties by the lowest action index, so inspecting the policy never perturbs learning.
+
+    Args:
+        n_states: number of states, >= 1.
+        n_actions: number of actions, >= 1.
+        alpha: learning rate, in (0, 1] (Table 7: 0.3).
+        gamma: discount factor, in [0, 1] (Table 7: 0.9).
+        epsilon: exploration probability, in [0, 1] (Table 7: 0.01).
+        q_init: initial value of every Q entry (finite).
+        seed: seed of the agent's own random generator; ``None`` (with ``rng`` also
+            ``None``) draws fresh entropy from the OS.
+        rng: a ``numpy.random.Generator`` to use instead of ``seed`` (not both).
+
+    Example:
+        >>> agent = QLearningAgent(3, 2, alpha=0.5, gamma=0.9, seed=0)
+        >>> agent.update(0, 1, 1.0, 1, terminated=False)
+        0.5
+        >>> float(agent.q[0, 1]), agent.greedy(0)
+        (0.5, 1)
+    """
+
+    def __init__(
+        self,
+        n_states: int,
+        n_actions: int,
+        *,
+        alpha: float = 0.3,
+        gamma: float = 0.9,
+        epsilon: float = 0.01,
+        q_init: float = 0.0,
+        seed: int | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.n_states = check_int("n_states", n_states, minimum=1)
+        self.n_actions = check_int("n_actions", n_actions, minimum=1)
+        self.alpha = check_interval("alpha", alpha, 0.0, 1.0, low_open=True)
+        self.gamma = check_probability("gamma", gamma)
+        self.epsilon = check_probability("epsilon", epsilon)
+        self.q_init = check_finite_scalar("q_init", q_init)
+        if seed is not None and rng is not None:
+            raise ConfigError(f"pass seed or rng, not both; got seed={seed!r} and an rng")
+        if seed is not None:
+            check_int("seed", seed, minimum=0)
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ConfigError(f"rng must be a numpy.random.Generator, got {describe(rng)}")
+        self.seed = seed
+        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        self.q: NDArray[np.float64] = np.full((self.n_states, self.n_actions), self.q_init)
+
+    # -- validation of per-call indices (cheap: called once per action) --------
+    def _state(self, name: str, s: Any) -> int:
+        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s < self.n_states:
+            raise InputError(
+                f"{name} must be an integer in [0, {self.n_states}), got {describe(s)}"
+            )
+        return int(s)
+
+    def _action(self, a: Any) -> int:
+        if (
+            isinstance(a, bool)
+            or not isinstance(a, int | np.integer)
+            or not 0 <= a < self.n_actions
+        ):
+            raise InputError(f"a must be an integer in [0, {self.n_actions}), got {describe(a)}")
+        return int(a)
+
+    # -- policy ----------------------------------------------------------------
+    def act(self, s: Any) -> int:
+        """Epsilon-greedy action in state ``s`` (random tie-breaking; see the class doc)."""
+        row = self.q[self._state("s", s)]
+        if self.rng.random() < self.epsilon:
+            return int(self.rng.integers(self.n_actions))
+        best = np.flatnonzero(row == row.max())
+        if best.shape[0] == 1:
+            return int(best[0])
+        return int(best[self.rng.integers(best.shape[0])])
+
+    def greedy(self, s: Any) -> int:
+        """Greedy action in state ``s``; ties go to the lowest action index (no randomness)."""
+        return int(np.argmax(self.q[self._state("s", s)]))
+
+    def value(self, s: Any) -> float:
+        """``max_a Q(s, a)``."""
+        return float(self.q[self._state("s", s)].max())
+
+    # -- learning --------------------------------------------------------------
+    def update(self, s: Any, a: Any, r: float, s_next: Any, terminated: bool) -> float:
+        """One Q-learning update; returns the TD error ``target - Q(s, a)`` before the update.
+
+        Args:
+            s: state the action was taken in.
+            a: the action.
+            r: reward received (finite).
+            s_next: the state reached.
+            terminated: True when ``s_next`` is terminal (no bootstrap). Pass False for
+                a truncated episode: the step limit is not a property of the state.
+        """
+        si, ai = self._state("s", s), self._action(a)
+        sn = self._state("s_next", s_next)
+        r = float(r)
+        if not np.isfinite(r):
+            raise InputError(f"r must be finite, got {r!r}")
+        target = r if terminated else r + self.gamma * float(self.q[sn].max())
+        td = target - float(self.q[si, ai])
+        self.q[si, ai] += self.alpha * td
+        return td
+
+    # -- state -----------------------------------------------------------------
+    def reset(self) -> None:
+        """Set every Q entry back to ``q_init`` (the random generator keeps its state)."""
+        self.q.fill(self.q_init)
+
+    def state_dict(self) -> dict[str, Any]:
+        """The Q table (a copy), the generator's state and the hyper-parameters."""
+        return {
+            "n_states": self.n_states,
+            "n_actions": self.n_actions,
+            "alpha": self.alpha,
+            "gamma": self.gamma,
+            "epsilon": self.epsilon,
+            "q_init": self.q_init,
+            "q": self.q.copy(),
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`state_dict` taken from an agent of the same shape.
+
+        Raises:
+            ConfigError: the shape or a hyper-parameter differs.
+        """
+        for key in ("n_states", "n_actions", "alpha", "gamma", "epsilon", "q_init"):
+            if state.get(key) != getattr(self, key):
+                raise ConfigError(
+                    f"state_dict {key} must be {getattr(self, key)!r}, got {state.get(key)!r}"
+                )
+        q = np.asarray(state["q"], dtype=np.float64)
+        if q.shape != self.q.shape:
+            raise ConfigError(f"state_dict q must have shape {self.q.shape}, got {q.shape}")
+        self.q = q.copy()
+        self.rng.bit_generator.state = state["rng"]
+
+    def __repr__(self) -> str:
+        return (
+            f"QLearningAgent(n_states={self.n_states}, n_actions={self.n_actions}, "
+            f"alpha={self.alpha}, gamma={self.gamma}, epsilon={self.epsilon}, "
+            f"q_init={self.q_init}, seed={self.seed})"
+        )

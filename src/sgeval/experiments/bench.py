@@ -1,0 +1,761 @@
+"""The noisy-TV benchmark: SGE against ICM, RND and a count bonus on one Q-learning agent.
+
+Two benchmarks, each a grid of (method, seed) units run by the same tabular Q-learning
+agent; only the intrinsic reward differs (:mod:`sgeval.experiments.bench_loop`):
+
+* ``noisy_tv`` (:class:`NoisyTVConfig`): :class:`~sgeval.envs.NoisyTVGrid`, a grid with
+  a noisy TV (unpredictable sensor input and observation features) off the route to
+  the goal. Metrics per unit: actions to the first goal, total actions, fraction of
+  actions ending on the TV, cells visited, and the goal rate.
+* ``vibration_grid`` (:class:`VibrationGridBenchConfig`): the paper's Table 9 grid
+  (:class:`~sgeval.envs.VibrationGrid`, layout a then b), metric total actions.
+
+Each metric is reported per method as the mean over seeds with a 95% Student t
+confidence interval (:func:`~sgeval.experiments.bench_stats.mean_ci`).
+
+Run folder (the reproduction runner's conventions, :mod:`sgeval.experiments.runner`)::
+
+    out_dir/
+      config.json     the config, the units and their derived seeds, package versions,
+                      the git commit
+      units/*.npz     one file per finished unit, written atomically (resume reads them)
+      trials.csv      one row per episode (trial) of every unit
+      summary.json    {"noisy_tv" | "vibration_grid": {method: {metric: {"mean", "ci95",
+                      "std", "n", "per_seed"}}}}
+      report.md, bench_metrics.png, bench_actions.png
+
+Results do not depend on ``jobs``: every unit is a pure function of (config, method,
+seed), and the summary is assembled in the canonical unit order.
+
+Command line: :func:`add_bench_parser` and :func:`run_bench_command` (``sgeval bench
+noisy-tv ...`` and ``sgeval bench vibration-grid ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from sgeval._validation import check_choice, check_finite_scalar, check_int, check_interval
+from sgeval._validation import check_probability
+from sgeval.errors import ConfigError, describe
+from sgeval.experiments.bench_loop import ALL_METHODS, UnitParams, run_unit, unit_seeds
+from sgeval.experiments.bench_stats import summarize_metrics
+from sgeval.experiments.config import FrozenMap, _check_bool, _ConfigBase, _set
+from sgeval.experiments.runner import (
+    _atomic_write,
+    _concat,
+    _csv_bytes,
+    _git_commit,
+    _json_bytes,
+    _load_unit,
+    _prepare,
+    _save_unit,
+    package_versions,
+)
+from sgeval.experiments.units import UnitResult
+
+__all__ = [
+    "ALL_METHODS",
+    "BENCH_CONFIGS",
+    "ENGINES",
+    "BenchResult",
+    "BenchUnit",
+    "NoisyTVConfig",
+    "VibrationGridBenchConfig",
+    "add_bench_parser",
+    "load_benchmark",
+    "make_bench_units",
+    "run_bench_command",
+    "run_bench_unit",
+    "run_benchmark",
+    "summarize_bench",
+]
+
+#: SVR engines the SGE methods may use.
+ENGINES = ("exact", "fast")
+
+#: Metrics of each benchmark, in table order.
+METRICS: dict[str, tuple[str, ...]] = {
+    "noisy_tv": (
+        "actions_to_first_goal",
+        "total_actions",
+        "tv_fraction",
+        "cells_visited",
+        "goal_rate",
+    ),
+    "vibration_grid": (
+        "total_actions",
+        "actions_before_switch",
+        "actions_after_switch",
+        "goal_rate",
+    ),
+}
+
+#: What each metric means (report and docs).
+METRIC_TEXT: dict[str, str] = {
+    "actions_to_first_goal": "actions from the first reset to the first arrival at G "
+    "(the run's total when G is never reached)",
+    "total_actions": "actions over all episodes",
+    "tv_fraction": "fraction of actions that end on a TV cell",
+    "cells_visited": "distinct cells visited over the run (start included)",
+    "goal_rate": "fraction of episodes that end at G",
+    "actions_before_switch": "actions over the trials on layout a",
+    "actions_after_switch": "actions over the trials after the switch",
+}
+
+
+# -- configs -----------------------------------------------------------------------------
+def _check_methods(value: Any) -> tuple[str, ...]:
+    if isinstance(value, str) or not isinstance(value, Sequence):
+        raise ConfigError(f"methods must be a sequence of method names, got {describe(value)}")
+    methods = tuple(value)
+    if not methods:
+        raise ConfigError("methods must name at least one method, got an empty sequence")
+    for m in methods:
+        check_choice("methods", m, ALL_METHODS)
+    if len(set(methods)) != len(methods):
+        raise ConfigError(f"methods must not repeat a method, got {methods!r}")
+    return methods
+
+
+@dataclass(frozen=True)
+class _BenchConfig(_ConfigBase):
+    """Fields shared by both benchmarks (not used on its own)."""
+
+    benchmark: ClassVar[str] = ""
+
+    methods: tuple[str, ...] = ALL_METHODS
+    """Methods to run, any of ``none count icm rnd sge-previous sge-prototype
+    sge-proposed`` (``none``: Q-learning on the task reward alone)."""
+    seed0: int = 0
+    """First seed (>= 0); the seeds are ``seed0, ..., seed0 + seeds - 1``."""
+    seeds: int = 10
+    """Number of seeds, >= 2 (a confidence interval needs two)."""
+    max_steps: int = 100
+    """Actions per episode before truncation (the paper: 100), >= 1."""
+    weight: float = 1.0
+    """Weight of the intrinsic reward shared by every method: ``r = r_task + weight *
+    r_intrinsic``. 1 is the paper's reading of SGE (A12: ``r_task + R``); it is not tuned
+    per method."""
+    weight_overrides: Mapping[str, float] = field(default_factory=dict)
+    """Per-method weights replacing ``weight`` (method -> finite float); empty by default.
+    ``none`` cannot be given one (it has no intrinsic reward)."""
+    alpha: float = 0.3
+    """Q-learning rate, in (0, 1] (Table 7: 0.3)."""
+    gamma: float = 0.9
+    """Q-learning discount, in [0, 1] (Table 7: 0.9)."""
+    epsilon: float = 0.01
+    """Epsilon-greedy exploration probability, in [0, 1] (Table 7: 0.01)."""
+    q_init: float = 0.0
+    """Initial Q value of every state-action pair (finite; not stated in the paper, 0)."""
+    engine: str = "exact"
+    """SVR engine of the SGE predictor: ``"exact"`` (matches scikit-learn) or ``"fast"``
+    (warm-started solver; same stopping rule)."""
+    update_every: int = 1
+    """Actions between two ``update`` calls of every intrinsic module (ICM and RND train
+    on the transitions gathered since the last update; counts are incremented), >= 1.
+    One setting for all methods; 1 = online, every action."""
+    normalize_prediction_error: bool = True
+    """Divide ICM's and RND's raw rewards by the running std of their raw rewards, so
+    their bonus is of order one like SGE's ``R`` in [-1, 1] and the count bonus in (0, 1]
+    (RND's paper normalises; for ICM it puts the same weight on a comparable scale)."""
+
+    def __post_init__(self) -> None:
+        _set(self, "methods", _check_methods(self.methods))
+        check_int("seed0", self.seed0, minimum=0)
+        check_int("seeds", self.seeds, minimum=2)
+        check_int("max_steps", self.max_steps, minimum=1)
+        _set(self, "weight", check_finite_scalar("weight", self.weight))
+        if not isinstance(self.weight_overrides, Mapping):
+            raise ConfigError(
+                f"weight_overrides must be a mapping method -> weight, got "
+                f"{describe(self.weight_overrides)}"
+            )
+        overrides: dict[str, float] = {}
+        for key in sorted(self.weight_overrides):
+            check_choice("weight_overrides key", key, ALL_METHODS[1:])
+            overrides[key] = check_finite_scalar(
+                f"weight_overrides[{key!r}]", self.weight_overrides[key]
+            )
+        _set(self, "weight_overrides", FrozenMap(overrides))
+        _set(self, "alpha", check_interval("alpha", self.alpha, 0.0, 1.0, low_open=True))
+        _set(self, "gamma", check_probability("gamma", self.gamma))
+        _set(self, "epsilon", check_probability("epsilon", self.epsilon))
+        _set(self, "q_init", check_finite_scalar("q_init", self.q_init))
+        check_choice("engine", self.engine, ENGINES)
+        check_int("update_every", self.update_every, minimum=1)
+        _check_bool("normalize_prediction_error", self.normalize_prediction_error)
+
+    @property
+    def seed_list(self) -> tuple[int, ...]:
+        """``(seed0, ..., seed0 + seeds - 1)``."""
+        return tuple(range(self.seed0, self.seed0 + self.seeds))
+
+    @property
+    def episodes_per_unit(self) -> int:
+        """Episodes (trials) each unit runs."""
+        raise NotImplementedError
+
+    def weight_for(self, method: str) -> float:
+        """The intrinsic weight of ``method`` (0 for ``none``)."""
+        check_choice("method", method, ALL_METHODS)
+        if method == "none":
+            return 0.0
+        return float(self.weight_overrides.get(method, self.weight))
+
+    def unit_params(self, method: str, seed: int) -> UnitParams:
+        """The :class:`~sgeval.experiments.bench_loop.UnitParams` of one unit."""
+        return UnitParams(
+            method=method,
+            seed=seed,
+            episodes=self.episodes_per_unit,
+            weight=self.weight_for(method),
+            alpha=self.alpha,
+            gamma=self.gamma,
+            epsilon=self.epsilon,
+            engine=self.engine,
+            update_every=self.update_every,
+            normalize_prediction_error=self.normalize_prediction_error,
+            q_init=self.q_init,
+        )
+
+
+@dataclass(frozen=True)
+class NoisyTVConfig(_BenchConfig):
+    """The noisy-TV benchmark on :class:`~sgeval.envs.NoisyTVGrid` (default layout,
+    default environment settings; see ``docs/environments.md`` and ``docs/benchmark.md``).
+
+    Each unit is one Q-learning run of ``episodes`` episodes from a fresh agent and a
+    fresh intrinsic module; the metrics are taken over the whole run.
+    """
+
+    benchmark: ClassVar[str] = "noisy_tv"
+
+    seeds: int = 10
+    """Number of seeds, >= 2 (default 10)."""
+    episodes: int = 100
+    """Episodes per unit, >= 1."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_int("episodes", self.episodes, minimum=1)
+
+    @property
+    def episodes_per_unit(self) -> int:
+        """``episodes``."""
+        return self.episodes
+
+    @classmethod
+    def quick(cls, **changes: Any) -> NoisyTVConfig:
+        """The quick variant: 3 seeds, 20 episodes (about a minute per SGE method on one
+        core); ``changes`` override its fields."""
+        base: dict[str, Any] = {"seeds": 3, "episodes": 20}
+        base.update(changes)
+        return cls(**base)
+
+
+@dataclass(frozen=True)
+class VibrationGridBenchConfig(_BenchConfig):
+    """The same methods on the paper's Table 9 grid (:class:`~sgeval.envs.VibrationGrid`,
+    layout a for ``switch_after`` trials, then b). ICM and RND see the one-hot cell (the
+    grid has no observation features); SGE sees the sensor inputs, as in Table 9."""
+
+    benchmark: ClassVar[str] = "vibration_grid"
+
+    seeds: int = 5
+    """Number of seeds, >= 2 (default 5, the paper's repetitions)."""
+    trials: int = 800
+    """Trials per unit (the paper: 800), >= 1."""
+    switch_after: int = 400
+    """Trials on layout a before layout b (the paper: 400), >= 1."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_int("trials", self.trials, minimum=1)
+        check_int("switch_after", self.switch_after, minimum=1)
+
+    @property
+    def episodes_per_unit(self) -> int:
+        """``trials``."""
+        return self.trials
+
+    @classmethod
+    def quick(cls, **changes: Any) -> VibrationGridBenchConfig:
+        """The quick variant: 2 seeds, 100 trials, layout b from trial 51."""
+        base: dict[str, Any] = {"seeds": 2, "trials": 100, "switch_after": 50}
+        base.update(changes)
+        return cls(**base)
+
+
+BenchConfig = NoisyTVConfig | VibrationGridBenchConfig
+
+#: Benchmark name -> config class.
+BENCH_CONFIGS: dict[str, type[NoisyTVConfig] | type[VibrationGridBenchConfig]] = {
+    "noisy_tv": NoisyTVConfig,
+    "vibration_grid": VibrationGridBenchConfig,
+}
+
+
+# -- units -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BenchUnit:
+    """One (benchmark config, method, seed) unit of work."""
+
+    config: NoisyTVConfig | VibrationGridBenchConfig
+    """The benchmark config."""
+    method: str
+    """One of the config's methods."""
+    seed: int
+    """The benchmark seed."""
+
+    @property
+    def benchmark(self) -> str:
+        """``"noisy_tv"`` or ``"vibration_grid"``."""
+        return self.config.benchmark
+
+    @property
+    def unit_id(self) -> str:
+        """A file-name-safe id, unique within a run."""
+        return f"{self.benchmark}_{self.method}_seed{self.seed}"
+
+
+def make_bench_units(config: BenchConfig) -> list[BenchUnit]:
+    """Every unit of ``config`` in the canonical order (method, then seed)."""
+    if not isinstance(config, NoisyTVConfig | VibrationGridBenchConfig):
+        raise ConfigError(
+            f"config must be a NoisyTVConfig or VibrationGridBenchConfig, got {describe(config)}"
+        )
+    return [BenchUnit(config, m, s) for m in config.methods for s in config.seed_list]
+
+
+def _make_env(config: BenchConfig) -> Any:
+    if isinstance(config, NoisyTVConfig):
+        from sgeval.envs import NoisyTVGrid
+
+        return NoisyTVGrid(max_steps=config.max_steps)
+    from sgeval.envs import VibrationGrid
+
+    return VibrationGrid(switch_after=config.switch_after, max_steps=config.max_steps)
+
+
+def _features(obs: Any) -> Any:
+    return obs["features"]
+
+
+def run_bench_unit(unit: BenchUnit, *, progress: bool = False) -> UnitResult:
+    """Run one unit; a pure function of ``unit`` (``progress`` only shows a bar).
+
+    Returns:
+        A :class:`~sgeval.experiments.units.UnitResult` with one table ``"trials"``
+        (``trial``, ``actions``, ``reached_goal``, ``tv_steps``, ``intrinsic``: the
+        episode's summed weighted intrinsic reward) and ``meta`` with the unit's
+        metrics, the derived seeds and its wall time.
+    """
+    if not isinstance(unit, BenchUnit):
+        raise ConfigError(f"unit must be a BenchUnit, got {describe(unit)}")
+    start = time.perf_counter()
+    cfg = unit.config
+    params = cfg.unit_params(unit.method, unit.seed)
+    features = _features if isinstance(cfg, NoisyTVConfig) else None
+    n = cfg.episodes_per_unit
+    with tqdm(total=n, desc=unit.unit_id, disable=not progress, leave=False) as bar:
+        raw = run_unit(_make_env(cfg), params, features=features, progress=lambda _k: bar.update(1))
+    actions = np.asarray(raw["episode_actions"], dtype=np.int64)
+    goals = np.asarray(raw["episode_goal"], dtype=bool)
+    tables = {
+        "trials": {
+            "trial": np.arange(1, n + 1, dtype=np.int64),
+            "actions": actions,
+            "reached_goal": goals,
+            "tv_steps": np.asarray(raw["episode_tv_steps"], dtype=np.int64),
+            "intrinsic": np.asarray(raw["episode_intrinsic"], dtype=np.float64),
+        }
+    }
+    metrics = _unit_metrics(cfg, raw, actions, goals)
+    meta = {
+        "metrics": metrics,
+        "first_goal_action": raw["first_goal_action"],
+        "seeds": raw["seeds"],
+        "wall_s": time.perf_counter() - start,
+    }
+    return UnitResult(unit.unit_id, unit.benchmark, unit.method, unit.seed, (), tables, meta)
+
+
+def _unit_metrics(
+    cfg: BenchConfig, raw: Mapping[str, Any], actions: Any, goals: Any
+) -> dict[str, float]:
+    total = int(actions.sum())
+    out: dict[str, float] = {"total_actions": float(total), "goal_rate": float(goals.mean())}
+    if isinstance(cfg, NoisyTVConfig):
+        first = raw["first_goal_action"]
+        out["actions_to_first_goal"] = float(total if first is None else first)
+        out["reached_goal"] = float(first is not None)
+        out["tv_fraction"] = float(raw["tv_steps"]) / total
+        out["cells_visited"] = float(raw["cells_visited"])
+    else:
+        k = min(cfg.switch_after, cfg.trials)
+        out["actions_before_switch"] = float(actions[:k].sum())
+        out["actions_after_switch"] = float(actions[k:].sum())
+    return out
+
+
+# -- summary -----------------------------------------------------------------------------
+def summarize_bench(config: BenchConfig, results: Sequence[UnitResult]) -> dict[str, Any]:
+    """The ``summary.json`` of a run: ``{benchmark: {method: {metric: {"mean", "ci95",
+    "std", "n", "per_seed"}}}}``, methods in config order, seeds in seed order."""
+    names = METRICS[config.benchmark]
+    out: dict[str, Any] = {}
+    for method in config.methods:
+        by_seed = {r.seed: r for r in results if r.method == method}
+        missing = [s for s in config.seed_list if s not in by_seed]
+        if missing:
+            raise ConfigError(f"results lack method {method!r} seed(s) {missing}")
+        rows = [by_seed[s].meta["metrics"] for s in config.seed_list]
+        stats = summarize_metrics(rows, names)
+        for name in names:
+            stats[name]["per_seed"] = [row[name] for row in rows]
+        out[method] = stats
+    return {config.benchmark: out}
+
+
+# -- execution ---------------------------------------------------------------------------
+@dataclass
+class BenchResult:
+    """What :func:`run_benchmark` returns.
+
+    Attributes:
+        config: the config that was run.
+        out_dir: the run folder.
+        units: every unit, in canonical order.
+        results: their results, in the same order.
+        summary: the content of ``summary.json``.
+        files: name -> path of each file written.
+        n_run: units run by this call.
+        n_skipped: units found finished in ``out_dir`` and not run again.
+        wall_time_s: this call's wall time.
+    """
+
+    config: NoisyTVConfig | VibrationGridBenchConfig
+    out_dir: Path
+    units: tuple[BenchUnit, ...]
+    results: tuple[UnitResult, ...]
+    summary: dict[str, Any]
+    files: dict[str, Path] = field(default_factory=dict)
+    n_run: int = 0
+    n_skipped: int = 0
+    wall_time_s: float = 0.0
+
+
+def _map_units(
+    pending: list[BenchUnit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
+) -> None:
+    # The reproduction runner's pool maps its own run_unit only; this is the same
+    # pattern (spawn context, results handled as they complete) for bench units.
+    if jobs == 1:
+        for unit in pending:
+            on_done(run_bench_unit(unit, progress=progress))
+        return
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx)
+    try:
+        futures = [pool.submit(run_bench_unit, unit) for unit in pending]
+        for fut in as_completed(futures):
+            on_done(fut.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+def _check_available(config: BenchConfig) -> None:
+    """Fail before any worker starts when a method's dependency is missing."""
+    if any(m in ("icm", "rnd") for m in config.methods):
+        from sgeval.rewards._torch import import_torch
+
+        try:
+            import_torch()
+        except ImportError as exc:
+            raise ConfigError(f"methods icm and rnd are not available: {exc}") from exc
+    if any(m.startswith("sge-") for m in config.methods):
+        from sgeval.experiments.bench_loop import make_sge_predictor
+
+        try:
+            make_sge_predictor(config.engine)
+        except ImportError as exc:
+            raise ConfigError(f"the SGE methods' SVR predictor is not available: {exc}") from exc
+
+
+def run_benchmark(
+    config: BenchConfig,
+    out_dir: str | os.PathLike[str],
+    *,
+    jobs: int = 1,
+    progress: bool = True,
+    report: bool = True,
+) -> BenchResult:
+    """Run (or resume) a benchmark and write its folder.
+
+    Args:
+        config: a :class:`NoisyTVConfig` or :class:`VibrationGridBenchConfig`.
+        out_dir: the run folder (created if missing). A folder holding a run of the same
+            config is resumed (finished units are not run again); one holding a
+            different config is refused.
+        jobs: parallel worker processes, >= 1 (1: in this process).
+        progress: show tqdm bars (over units; over episodes too when ``jobs == 1``).
+        report: also write ``report.md`` and the plots.
+
+    Returns:
+        The :class:`BenchResult`; the same results for any ``jobs`` and any number of
+        interruptions.
+    """
+    if not isinstance(config, NoisyTVConfig | VibrationGridBenchConfig):
+        raise ConfigError(
+            f"config must be a NoisyTVConfig or VibrationGridBenchConfig, got {describe(config)}"
+        )
+    jobs = check_int("jobs", jobs, minimum=1)
+    _check_bool("progress", progress)
+    _check_bool("report", report)
+    start = time.perf_counter()
+    units = make_bench_units(config)
+    _check_available(config)
+    out = Path(out_dir)
+    units_dir = out / "units"
+    units_dir.mkdir(parents=True, exist_ok=True)
+    header = {"experiment": config.benchmark, "config": config.to_dict()}
+    record = {
+        "units": [
+            {
+                "unit_id": u.unit_id,
+                "method": u.method,
+                "seed": u.seed,
+                "weight": config.weight_for(u.method),
+                **{f"{k}_seed": v for k, v in vars(unit_seeds(u.seed)).items()},
+            }
+            for u in units
+        ],
+        "seed_derivation": (
+            "numpy.random.SeedSequence(seed).spawn(3) -> [environment, agent, module]; each "
+            "child's generate_state(1)[0]; independent of the method"
+        ),
+        "ci": "95% Student t-interval over seeds: mean +- t(0.975, n-1) * s / sqrt(n), ddof=1",
+        "versions": package_versions(("torch",)),
+        "git_commit": _git_commit(),
+    }
+    _prepare(out, header, record)
+    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
+        stale.unlink(missing_ok=True)
+
+    done: dict[str, UnitResult] = {}
+    for unit in units:
+        path = units_dir / f"{unit.unit_id}.npz"
+        if path.exists():
+            try:
+                done[unit.unit_id] = _load_unit(path)
+            except (OSError, ValueError, KeyError):  # unreadable: run it again
+                pass
+    pending = [u for u in units if u.unit_id not in done]
+    n_skipped = len(units) - len(pending)
+    bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
+
+    def on_done(result: UnitResult) -> None:
+        _save_unit(units_dir, result)
+        done[result.unit_id] = result
+        bar.update(1)
+
+    try:
+        if pending:
+            _map_units(pending, jobs, progress, on_done)
+    finally:
+        bar.close()
+
+    results = tuple(done[u.unit_id] for u in units)
+    summary = summarize_bench(config, results)
+    files = {"config": out / "config.json", "units": units_dir}
+    _atomic_write(out / "trials.csv", _csv_bytes(_concat(results, "trials"), gz=False))
+    files["trials"] = out / "trials.csv"
+    _atomic_write(out / "summary.json", _json_bytes(summary))
+    files["summary"] = out / "summary.json"
+    result = BenchResult(
+        config=config,
+        out_dir=out,
+        units=tuple(units),
+        results=results,
+        summary=summary,
+        files=files,
+        n_run=len(pending),
+        n_skipped=n_skipped,
+        wall_time_s=time.perf_counter() - start,
+    )
+    if report:
+        from sgeval.experiments.bench_report import write_bench_report
+
+        files.update(write_bench_report(result))
+    return result
+
+
+def load_benchmark(out_dir: str | os.PathLike[str]) -> BenchResult:
+    """Read a finished benchmark folder back (no unit is run, nothing is written).
+
+    Raises:
+        ConfigError: no ``config.json`` of a benchmark, or unfinished units.
+    """
+    import json
+
+    out = Path(out_dir)
+    path = out / "config.json"
+    if not path.exists():
+        raise ConfigError(f"out_dir {str(out)!r} has no config.json: not a run folder")
+    header = json.loads(path.read_text())
+    kind = header.get("experiment")
+    if kind not in BENCH_CONFIGS:
+        raise ConfigError(f"out_dir {str(out)!r} holds a {kind!r} run, not a benchmark")
+    config = BENCH_CONFIGS[kind].from_dict(header["config"])
+    units = make_bench_units(config)
+    missing = [u.unit_id for u in units if not (out / "units" / f"{u.unit_id}.npz").exists()]
+    if missing:
+        raise ConfigError(
+            f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
+            "run the benchmark again on this folder to finish them"
+        )
+    results = tuple(_load_unit(out / "units" / f"{u.unit_id}.npz") for u in units)
+    return BenchResult(config, out, tuple(units), results, summarize_bench(config, results))
+
+
+# -- command line ------------------------------------------------------------------------
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def _override(text: str) -> tuple[str, float]:
+    method, sep, value = text.partition("=")
+    if not sep or method.strip() not in ALL_METHODS[1:]:
+        raise argparse.ArgumentTypeError(
+            f"must look like METHOD=WEIGHT with METHOD in {ALL_METHODS[1:]}, got {text!r}"
+        )
+    return method.strip(), _float(value)
+
+
+def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
+    p.add_argument("--out", required=True, type=Path, help="run folder (resumed if it exists)")
+    p.add_argument("--quick", action="store_true", help="the quick variant (minutes on 2 cores)")
+    p.add_argument("--methods", nargs="+", choices=ALL_METHODS, help="methods (default: all)")
+    p.add_argument(
+        "--seeds", type=_positive_int, help=f"number of seeds, >= 2 (default {seeds_default})"
+    )
+    p.add_argument("--seed0", type=_nonnegative_int, help="first seed (default 0)")
+    p.add_argument("--max-steps", type=_positive_int, help="actions per episode (default 100)")
+    p.add_argument("--weight", type=_float, help="intrinsic weight of every method (default 1)")
+    p.add_argument(
+        "--weight-override",
+        type=_override,
+        action="append",
+        default=[],
+        metavar="METHOD=W",
+        help="a per-method weight replacing --weight (repeatable)",
+    )
+    p.add_argument("--engine", choices=ENGINES, help="SVR engine of SGE (default exact)")
+    p.add_argument("--update-every", type=_positive_int, help="actions between module updates")
+    p.add_argument("--jobs", type=_positive_int, default=1, help="parallel workers (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+
+
+def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``bench noisy-tv`` and ``bench vibration-grid`` to an argparse subparsers object.
+
+    Returns:
+        The ``bench`` parser (its namespace has ``command == "bench"`` and
+        ``benchmark`` in ``("noisy-tv", "vibration-grid")``).
+    """
+    bench = subparsers.add_parser(
+        "bench", help="the noisy-TV benchmark: SGE against ICM, RND and counts"
+    )
+    bsub = bench.add_subparsers(dest="benchmark", required=True)
+    tv = bsub.add_parser("noisy-tv", help="NoisyTVGrid: is each method drawn to the noisy TV?")
+    _add_common(tv, 10)
+    tv.add_argument("--episodes", type=_positive_int, help="episodes per unit (default 100)")
+    vg = bsub.add_parser("vibration-grid", help="the same methods on Table 9's grid")
+    _add_common(vg, 5)
+    vg.add_argument("--trials", type=_positive_int, help="trials per unit (default 800)")
+    vg.add_argument("--switch-after", type=_positive_int, help="trials on layout a (default 400)")
+    return bench
+
+
+def bench_config_from_args(args: argparse.Namespace) -> BenchConfig:
+    """The config an ``sgeval bench ...`` command line describes (quick variant first,
+    then every option given)."""
+    kind = "noisy_tv" if args.benchmark == "noisy-tv" else "vibration_grid"
+    cls = BENCH_CONFIGS[kind]
+    changes: dict[str, Any] = {}
+    if args.methods:
+        changes["methods"] = tuple(args.methods)
+    for opt in ("seeds", "seed0", "max_steps", "weight", "engine", "update_every"):
+        if getattr(args, opt, None) is not None:
+            changes[opt] = getattr(args, opt)
+    for opt in ("episodes", "trials", "switch_after"):
+        if getattr(args, opt, None) is not None:
+            changes[opt] = getattr(args, opt)
+    if args.weight_override:
+        changes["weight_overrides"] = dict(args.weight_override)
+    return cls.quick(**changes) if args.quick else cls(**changes)
+
+
+def _format_summary(summary: Mapping[str, Any]) -> str:
+    from sgeval.experiments.bench_report import summary_markdown
+
+    (kind, table), = summary.items()
+    return summary_markdown(kind, table)
+
+
+def run_bench_command(args: argparse.Namespace) -> int:
+    """Run what :func:`add_bench_parser` parsed; returns the exit status (2 on a
+    configuration error, printed as one line)."""
+    try:
+        cfg = bench_config_from_args(args)
+        result = run_benchmark(cfg, args.out, jobs=args.jobs, progress=not args.no_progress)
+    except ConfigError as exc:
+        print(f"sgeval: error: {exc}", file=sys.stderr)
+        return 2
+    print(_format_summary(result.summary))
+    print(
+        f"{len(result.units)} units ({result.n_skipped} already finished, {result.n_run} run) "
+        f"in {result.wall_time_s:.1f} s"
+    )
+    print(f"folder: {result.out_dir}")
+    for name in sorted(result.files):
+        print(f"  {name}: {result.files[name]}")
+    return 0

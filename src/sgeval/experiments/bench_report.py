@@ -1,0 +1,218 @@
+"""``report.md`` and plots of a benchmark run (matplotlib Figure objects, no pyplot state).
+
+* ``bench_metrics.png``: one panel per metric, a bar per method at the mean over seeds
+  with the 95% t-interval as an error bar, and the per-seed values as dots;
+* ``bench_actions.png``: actions per episode (trial), mean over seeds, per method, with a
+  trailing moving average (the layout switch marked on the vibration grid);
+* ``report.md``: the table of every metric (mean and 95% CI), the settings, the
+  per-method wall time and the provenance.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval.experiments.report import moving_average
+from sgeval.experiments.runner import _atomic_write
+from sgeval.experiments.tables import markdown_table
+
+if TYPE_CHECKING:
+    from sgeval.experiments.bench import BenchResult
+
+__all__ = [
+    "METHOD_COLOURS",
+    "plot_actions_per_episode",
+    "plot_metrics",
+    "summary_markdown",
+    "write_bench_report",
+]
+
+METHOD_COLOURS: dict[str, str] = {
+    "none": "#7f7f7f",
+    "count": "#8c564b",
+    "icm": "#d62728",
+    "rnd": "#ff7f0e",
+    "sge-previous": "#9467bd",
+    "sge-prototype": "#1f77b4",
+    "sge-proposed": "#2ca02c",
+}
+
+
+def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def _fmt(x: float) -> str:
+    if abs(x) >= 1000:
+        return f"{x:,.0f}"
+    if abs(x) >= 10:
+        return f"{x:.1f}"
+    return f"{x:.3f}"
+
+
+def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
+    """One row per method, one column per metric: ``mean [lo, hi]`` (95% t-interval).
+
+    Args:
+        kind: ``"noisy_tv"`` or ``"vibration_grid"``.
+        table: ``summary.json[kind]``.
+    """
+    from sgeval.experiments.bench import METRICS
+
+    names = [m for m in METRICS[kind] if all(m in per for per in table.values())]
+    rows = []
+    for method, per in table.items():
+        row = [method]
+        for name in names:
+            s = per[name]
+            lo, hi = s["ci95"]
+            row.append(f"{_fmt(s['mean'])} [{_fmt(lo)}, {_fmt(hi)}]")
+        rows.append(row)
+    return markdown_table(["method", *names], rows)
+
+
+def plot_metrics(result: BenchResult, path: Path) -> Path:
+    """Bars (mean over seeds) with 95% t-interval error bars and the per-seed dots."""
+    from sgeval.experiments.bench import METRICS
+
+    cfg = result.config
+    table = result.summary[cfg.benchmark]
+    names = METRICS[cfg.benchmark]
+    methods = list(cfg.methods)
+    fig, axes = _figure(1, len(names), (3.0 * len(names), 3.6))
+    x = np.arange(len(methods))
+    for ax, name in zip(axes[0], names, strict=True):
+        means = np.array([table[m][name]["mean"] for m in methods])
+        ci = np.array([table[m][name]["ci95"] for m in methods])
+        err = np.abs(np.vstack([means - ci[:, 0], ci[:, 1] - means]))
+        colours = [METHOD_COLOURS.get(m, "#333333") for m in methods]
+        ax.bar(x, means, color=colours, alpha=0.75)
+        ax.errorbar(x, means, yerr=err, fmt="none", ecolor="k", capsize=3, lw=1)
+        for i, m in enumerate(methods):
+            vals = np.asarray(table[m][name]["per_seed"], dtype=np.float64)
+            jitter = np.linspace(-0.2, 0.2, vals.shape[0]) if vals.shape[0] > 1 else [0.0]
+            ax.plot(i + np.asarray(jitter), vals, ".", color="k", ms=3, alpha=0.6)
+        ax.set_xticks(x, methods, rotation=60, ha="right", fontsize=8)
+        ax.set_title(name, fontsize=9)
+    fig.suptitle(
+        f"{cfg.benchmark}: mean over {cfg.seeds} seeds, 95% t-interval, dots = seeds",
+        fontsize=10,
+    )
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _actions_matrix(result: BenchResult, method: str) -> NDArray[np.float64]:
+    by_seed = {r.seed: r for r in result.results if r.method == method}
+    rows = [by_seed[s].tables["trials"]["actions"] for s in result.config.seed_list]
+    return np.asarray(rows, dtype=np.float64)
+
+
+def plot_actions_per_episode(result: BenchResult, path: Path, *, window: int = 10) -> Path:
+    """Actions per episode (trial), mean over seeds, raw (faint) and moving average."""
+    from sgeval.experiments.bench import VibrationGridBenchConfig
+
+    cfg = result.config
+    n = cfg.episodes_per_unit
+    window = max(1, min(window, n))
+    fig, axes = _figure(1, 1, (10, 4))
+    ax = axes[0, 0]
+    episodes = np.arange(1, n + 1)
+    for method in cfg.methods:
+        mean = _actions_matrix(result, method).mean(axis=0)
+        c = METHOD_COLOURS.get(method)
+        ax.plot(episodes, mean, lw=0.5, alpha=0.3, color=c)
+        ax.plot(episodes, moving_average(mean, window), lw=1.5, color=c, label=method)
+    if isinstance(cfg, VibrationGridBenchConfig) and cfg.switch_after < cfg.trials:
+        ax.axvline(cfg.switch_after + 0.5, color="k", ls="--", lw=1, label="layout switch")
+    ax.set_xlim(1, max(n, 2))
+    ax.set_ylim(0, cfg.max_steps * 1.05)
+    ax.set_xlabel("episode" if cfg.benchmark == "noisy_tv" else "trial")
+    ax.set_ylabel(f"actions (mean over {cfg.seeds} seeds)")
+    ax.set_title(f"Actions per episode ({window}-episode moving average; faint: raw mean)")
+    ax.legend(fontsize=8, loc="upper right", ncols=2)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _wall_table(result: BenchResult) -> str:
+    rows = []
+    for method in result.config.methods:
+        walls = [float(r.meta.get("wall_s", np.nan)) for r in result.results if r.method == method]
+        acts = sum(int(r.tables["trials"]["actions"].sum()) for r in result.results if r.method == method)
+        total = float(np.sum(walls))
+        rows.append([method, f"{total:.1f}", f"{acts:,}", f"{acts / total:,.0f}" if total else "n/a"])
+    return markdown_table(["method", "unit wall time, sum (s)", "actions", "actions/s"], rows)
+
+
+def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Path]:
+    """Write ``report.md``, ``bench_metrics.png`` and ``bench_actions.png`` into the run folder.
+
+    Returns:
+        name -> path of every file written.
+    """
+    from sgeval.experiments.bench import METRIC_TEXT, NoisyTVConfig
+
+    out = result.out_dir
+    cfg = result.config
+    files = {
+        "metrics_png": plot_metrics(result, out / "bench_metrics.png"),
+        "actions_png": plot_actions_per_episode(result, out / "bench_actions.png", window=window),
+    }
+    from sgeval.experiments.bench import METRICS
+
+    title = (
+        "Noisy-TV benchmark (NoisyTVGrid)"
+        if isinstance(cfg, NoisyTVConfig)
+        else "Vibration-grid benchmark (Table 9's grid)"
+    )
+    lines = [
+        f"# {title}",
+        "",
+        f"Mean over seeds {list(cfg.seed_list)} with a 95% Student t-interval "
+        "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1). Every method drives the same "
+        "tabular Q-learning agent; reward = task + weight × intrinsic (see docs/benchmark.md).",
+        "",
+        summary_markdown(cfg.benchmark, result.summary[cfg.benchmark]),
+        "",
+        "Metrics:",
+        "",
+        *[f"- `{m}`: {METRIC_TEXT[m]}" for m in METRICS[cfg.benchmark]],
+        "",
+        "![metrics](bench_metrics.png)",
+        "",
+        "![actions per episode](bench_actions.png)",
+        "",
+        "## Settings",
+        "",
+        *[f"- `{k}` = `{v}`" for k, v in cfg.to_dict().items()],
+        f"- weight per method: {({m: cfg.weight_for(m) for m in cfg.methods})}",
+        "",
+        "## Cost",
+        "",
+        _wall_table(result),
+        "",
+        f"This call: {result.n_run} unit(s) run, {result.n_skipped} found finished, "
+        f"{result.wall_time_s:.1f} s wall time.",
+        "",
+        "## Provenance",
+        "",
+    ]
+    path = out / "config.json"
+    if path.exists():
+        data = json.loads(path.read_text())
+        vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
+        lines += [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
+    report = out / "report.md"
+    _atomic_write(report, ("\n".join(lines) + "\n").encode())
+    files["report"] = report
+    return files

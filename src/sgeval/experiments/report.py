@@ -1,0 +1,349 @@
+"""Plots and ``report.md`` for a finished run (matplotlib, Agg, no pyplot state).
+
+:func:`write_report` writes, into the run folder:
+
+* Table 5 runs: ``fig09_prediction_error.png`` (the prediction error ``D`` per input,
+  vibration zones shaded), ``fig10_evaluation.png`` (the averaged evaluation per input,
+  one panel per method);
+* Table 9 runs: ``fig12_actions_per_trial.png`` (actions per trial, mean over seeds,
+  the layout switch marked, optional moving average), ``routes.png`` (each method's
+  greedy route before and after the switch, drawn on the layouts);
+* ``report.md``: the side-by-side tables versus the paper, the settings, the figures.
+
+Figures are drawn with :class:`matplotlib.figure.Figure` directly, so importing this
+module never changes the user's pyplot backend.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval._validation import check_int
+from sgeval.errors import ConfigError
+from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
+from sgeval.experiments.paper import PAPER_RESULTS
+from sgeval.experiments.runner import ExperimentResult
+from sgeval.experiments.tables import sweep_markdown, sweep_rows, table5_markdown, table9_markdown
+from sgeval.experiments.units import make_grid
+
+__all__ = [
+    "moving_average",
+    "plot_actions_per_trial",
+    "plot_evaluations",
+    "plot_prediction_error",
+    "plot_routes",
+    "write_report",
+]
+
+ZONE_COLOURS = {"s": "#d9f0d3", "m": "#fee08b", "l": "#f4a582", "#": "#404040"}
+ZONE_LABELS = {"s": "small vibration", "m": "medium vibration", "l": "large vibration"}
+
+
+def _figure(rows: int, cols: int, size: tuple[float, float]) -> Any:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False)
+    return fig, axes
+
+
+_C = TypeVar("_C", Table5Config, Table9Config)
+
+
+def _need(result: ExperimentResult, cls: type[_C]) -> _C:
+    """The run's config if it is a ``cls``, else a ConfigError (wrong kind of run)."""
+    cfg = result.config
+    if not isinstance(cfg, cls):
+        raise ConfigError(
+            f"result must be a {cls.experiment} run for this plot, got a {result.experiment} run"
+        )
+    return cfg
+
+
+def moving_average(x: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """Trailing moving average, same length as ``x`` (the first points average fewer).
+
+    Example:
+        >>> moving_average(np.array([1.0, 3.0, 5.0]), 2).tolist()
+        [1.0, 2.0, 4.0]
+    """
+    window = check_int("window", window, minimum=1)
+    x = np.asarray(x, dtype=np.float64)
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    idx = np.arange(1, x.shape[0] + 1)
+    lo = np.maximum(idx - window, 0)
+    return np.asarray((c[idx] - c[lo]) / (idx - lo), dtype=np.float64)
+
+
+def _shade_zones(ax: Any, zones: NDArray[np.str_], labelled: set[str]) -> None:
+    """Shade runs of equal zone letters along the x axis (one unit per input)."""
+    if zones.size == 0:
+        return
+    change = np.flatnonzero(zones[1:] != zones[:-1]) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change, [zones.size]))
+    for a, b in zip(starts, ends, strict=True):
+        z = str(zones[a])
+        label = ZONE_LABELS.get(z) if z not in labelled else None
+        labelled.add(z)
+        ax.axvspan(a, b, color=ZONE_COLOURS.get(z, "#eeeeee"), alpha=0.6, lw=0, label=label)
+
+
+def _first_seed_inputs(result: ExperimentResult, method: str) -> dict[str, Any]:
+    seed = min(r.seed for r in result.results if r.method == method)
+    return result.result(method, seed).tables["inputs"]
+
+
+def plot_prediction_error(result: ExperimentResult, path: Path) -> Path:
+    """Fig. 9: the signed prediction error ``D`` per input along the corridor (first seed).
+
+    ``D`` does not depend on the method (same inputs, same predictor), so one panel.
+    """
+    cfg = _need(result, Table5Config)
+    tab = _first_seed_inputs(result, cfg.methods[0])
+    fig, axes = _figure(1, 1, (10, 3.2))
+    ax = axes[0, 0]
+    _shade_zones(ax, tab["vibration"], set())
+    ax.plot(
+        np.arange(tab["D"].shape[0]) + 0.5, tab["D"], lw=0.5, color="#1f3b73", label="D = psi - f"
+    )
+    ax.set_xlim(0, tab["D"].shape[0])
+    ax.set_xlabel("input number")
+    ax.set_ylabel("prediction error D")
+    ax.set_title(f"Prediction error per input (predictor {cfg.predictor!r}, seed {cfg.seed})")
+    ax.legend(loc="upper left", fontsize=8, ncols=4)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def plot_evaluations(result: ExperimentResult, path: Path) -> Path:
+    """Fig. 10: the evaluation Table 5 averages (``E`` or ``EP``) per input, one panel each."""
+    cfg = _need(result, Table5Config)
+    fig, axes = _figure(len(cfg.methods), 1, (10, 2.4 * len(cfg.methods)))
+    for ax, method in zip(axes[:, 0], cfg.methods, strict=True):
+        tab = _first_seed_inputs(result, method)
+        values = tab[cfg.average]
+        _shade_zones(ax, tab["vibration"], set() if ax is axes[0, 0] else set(ZONE_LABELS))
+        ax.plot(
+            np.arange(values.shape[0]) + 0.5, values, lw=0.5, color="#222222", label=cfg.average
+        )
+        ax.set_xlim(0, values.shape[0])
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_ylabel(cfg.average)
+        ax.set_title(f"{method}: evaluation {cfg.average} per input", fontsize=10)
+    axes[0, 0].legend(loc="lower left", fontsize=8, ncols=4)
+    axes[-1, 0].set_xlabel("input number")
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _actions_matrix(result: ExperimentResult, method: str) -> NDArray[np.float64]:
+    cfg = _need(result, Table9Config)
+    rows = [result.result(method, s).tables["trials"]["actions"] for s in cfg.seed_list]
+    return np.asarray(rows, dtype=np.float64)
+
+
+def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int = 10) -> Path:
+    """Fig. 12: actions per trial, mean over seeds, per method; the switch marked.
+
+    Args:
+        result: a Table 9 run.
+        path: the PNG to write.
+        window: trailing moving-average window in trials (1 draws the raw means only).
+    """
+    cfg = _need(result, Table9Config)
+    window = check_int("window", window, minimum=1)
+    fig, axes = _figure(1, 1, (10, 4))
+    ax = axes[0, 0]
+    trials = np.arange(1, cfg.trials + 1)
+    colours = {"previous": "#d62728", "prototype": "#1f77b4", "proposed": "#2ca02c"}
+    for method in cfg.methods:
+        mean = _actions_matrix(result, method).mean(axis=0)
+        c = colours.get(method)
+        if window > 1:
+            ax.plot(trials, mean, lw=0.5, alpha=0.3, color=c)
+            ax.plot(
+                trials,
+                moving_average(mean, window),
+                lw=1.5,
+                color=c,
+                label=f"{method} ({window}-trial mean)",
+            )
+        else:
+            ax.plot(trials, mean, lw=1.0, color=c, label=method)
+    if cfg.switch_after < cfg.trials:
+        ax.axvline(
+            cfg.switch_after + 0.5,
+            color="k",
+            ls="--",
+            lw=1,
+            label=f"layout switch after trial {cfg.switch_after}",
+        )
+    shortest = {lay.shortest_path_length for lay in make_grid(cfg).layouts}
+    for n in sorted(shortest):
+        ax.axhline(n, color="grey", ls=":", lw=1)
+    ax.set_xlim(1, cfg.trials)
+    ax.set_ylim(0, cfg.max_steps * 1.05)
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"actions (mean over {cfg.seeds} seed(s))")
+    ax.set_title(f"Actions per trial (dotted: shortest route {sorted(shortest)})")
+    ax.legend(fontsize=8, loc="upper right")
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def plot_routes(result: ExperimentResult, path: Path) -> Path:
+    """Each method's greedy route (first seed) at the switch and at the end, on the layouts."""
+    cfg = _need(result, Table9Config)
+    layouts = make_grid(cfg).layouts
+    seed = cfg.seed_list[0]
+    keys = ["switch", "end"]
+    fig, axes = _figure(len(cfg.methods), 2, (8, 3.6 * len(cfg.methods)))
+    codes = {"#": 0, "s": 1, "m": 2, "l": 3}
+    from matplotlib.colors import ListedColormap
+
+    cmap = ListedColormap([ZONE_COLOURS[k] for k in ("#", "s", "m", "l")])
+    for row, method in enumerate(cfg.methods):
+        routes = result.result(method, seed).meta["routes"]
+        for col, key in enumerate(keys):
+            ax = axes[row, col]
+            route = routes.get(key)
+            if route is None:
+                ax.set_axis_off()
+                ax.set_title(f"{method}: no layout switch", fontsize=9)
+                continue
+            lay = layouts[route["layout_index"]]
+            img = np.vectorize(codes.get)(lay.vibration)
+            ax.imshow(img, cmap=cmap, vmin=0, vmax=3, interpolation="nearest")
+            cells = np.asarray(route["cells"], dtype=np.float64)
+            ax.plot(cells[:, 1], cells[:, 0], color="#1f3b73", lw=2)
+            ax.plot(*lay.start[::-1], marker="o", color="k")
+            ax.plot(*lay.goal[::-1], marker="*", color="k", ms=12)
+            status = "reaches G" if route["reached_goal"] else "does not reach G"
+            ax.set_title(
+                f"{method}, after trial {route['trial']} (layout {lay.name}):\n"
+                f"{len(cells) - 1} greedy actions, {status}",
+                fontsize=9,
+            )
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _settings_lines(cfg: Table5Config | Table9Config) -> list[str]:
+    d = cfg.to_dict()
+    skip = {"layouts", "layout"} if d.get("layouts") or d.get("layout") else set()
+    return [f"- `{k}` = `{v}`" for k, v in d.items() if k not in skip]
+
+
+def _versions_lines(result: ExperimentResult) -> list[str]:
+    import json
+
+    path = result.out_dir / "config.json"
+    if not path.exists():
+        return []
+    data = json.loads(path.read_text())
+    vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
+    return [f"Versions: {vers}.", f"Git commit: {data.get('git_commit')}."]
+
+
+def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -> dict[str, Path]:
+    """Write the plots and ``report.md`` of a run into its folder.
+
+    Args:
+        result: what :func:`~sgeval.experiments.run_experiment` or
+            :func:`~sgeval.experiments.load_experiment` returned.
+        moving_average_window: the Fig. 12 moving-average window in trials.
+
+    Returns:
+        name -> path of every file written.
+    """
+    out = result.out_dir
+    cfg = result.config
+    files: dict[str, Path] = {}
+    lines: list[str] = []
+    if isinstance(cfg, Table5Config):
+        files["fig09"] = plot_prediction_error(result, out / "fig09_prediction_error.png")
+        files["fig10"] = plot_evaluations(result, out / "fig10_evaluation.png")
+        lines += [
+            "# Table 5 reproduction: evaluation per vibration type (1D corridor)",
+            "",
+            f"Mean ± standard deviation of `{cfg.average}` over every input of the actions "
+            f"ending in each vibration zone (std over inputs, ddof = 0), seeds "
+            f"{list(cfg.seed_list)}; the paper's Table 5 beside it.",
+            "",
+            table5_markdown(result.summary["table5"], PAPER_RESULTS["table5"]),
+            "",
+            "![Fig. 9 equivalent](fig09_prediction_error.png)",
+            "",
+            "![Fig. 10 equivalent](fig10_evaluation.png)",
+        ]
+    elif isinstance(cfg, Table9Config):
+        files["fig12"] = plot_actions_per_trial(
+            result, out / "fig12_actions_per_trial.png", window=moving_average_window
+        )
+        files["routes"] = plot_routes(result, out / "routes.png")
+        lines += [
+            "# Table 9 reproduction: total actions over the trials (2D dynamic grid)",
+            "",
+            f"Total actions over {cfg.trials} trials (layout switch after trial "
+            f"{cfg.switch_after}), mean ± standard deviation over seeds {list(cfg.seed_list)} "
+            f"(ddof = 1). The paper: 800 trials, switch after 400, 5 repetitions; floor "
+            f"800 x 19 = 15,200, ceiling 80,000. This run's ceiling is {cfg.ceiling:,}.",
+            "",
+            table9_markdown(result.summary["table9"], PAPER_RESULTS["table9"]),
+            "",
+            _phase_table(result),
+            "",
+            "![Fig. 12 equivalent](fig12_actions_per_trial.png)",
+            "",
+            "![Greedy routes](routes.png)",
+        ]
+    else:
+        lines += [
+            f"# Sweep over {cfg.experiment}",
+            "",
+            sweep_markdown(sweep_rows(result.summary["sweep"])),
+        ]
+    if not isinstance(cfg, SweepConfig):
+        lines += ["", "## Settings", "", *_settings_lines(cfg)]
+    lines += ["", "## Provenance", "", *_versions_lines(result)]
+    lines += [
+        f"Units: {len(result.units)} ({result.n_skipped} found finished, {result.n_run} run)."
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    files["report"] = path
+    return files
+
+
+def _phase_table(result: ExperimentResult) -> str:
+    """Mean actions per trial and goal rate in the last 10% of each layout phase."""
+    from sgeval.experiments.tables import markdown_table
+
+    cfg = _need(result, Table9Config)
+    phases = [(1, min(cfg.switch_after, cfg.trials))]
+    if cfg.switch_after < cfg.trials:
+        phases.append((cfg.switch_after + 1, cfg.trials))
+    header = ["method"]
+    for a, b in phases:
+        n = max((b - a + 1) // 10, 1)
+        header += [f"actions/trial, trials {b - n + 1}-{b}", f"goal rate, trials {b - n + 1}-{b}"]
+    rows = []
+    for method in cfg.methods:
+        acts = _actions_matrix(result, method)
+        goals = np.asarray(
+            [result.result(method, s).tables["trials"]["reached_goal"] for s in cfg.seed_list],
+            dtype=np.float64,
+        )
+        row: list[Any] = [method]
+        for a, b in phases:
+            n = max((b - a + 1) // 10, 1)
+            row += [f"{acts[:, b - n : b].mean():.1f}", f"{goals[:, b - n : b].mean():.2f}"]
+        rows.append(row)
+    return markdown_table(header, rows)

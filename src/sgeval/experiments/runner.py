@@ -1,0 +1,557 @@
+"""The experiment runner: parallel, resumable, identical results for any number of jobs.
+
+:func:`run_experiment` expands a config into units (:func:`~sgeval.experiments.units.make_units`),
+skips the units already finished in ``out_dir``, runs the others (in this process,
+in a process pool, or as Ray tasks), writes each finished unit atomically to
+``out_dir/units/<unit_id>.npz`` and finally the run's tables and ``summary.json``.
+It never parses arguments, prints or plots; :mod:`sgeval.experiments.report` and the
+CLI do that.
+
+Folder layout::
+
+    out_dir/
+      config.json        the config, the units and their derived seeds, package versions,
+                         the git commit (null when unavailable)
+      units/*.npz        one file per finished unit (resume reads them)
+      trials.csv         one row per trial (Table 9) or per corridor walk (Table 5)
+      inputs.csv.gz      Table 5: one row per sensor input
+      actions.csv.gz     Table 5 always; Table 9 with ``record_actions``
+      summary.json       {"table5": {method: {vibration: {"mean", "std"}}}} or
+                         {"table9": {method: {"total_actions_mean", "total_actions_std",
+                         "total_actions_per_seed"}}}; sweeps: {"sweep": {...}}
+      sweep.csv, sweep.md  sweeps only
+
+Standard deviations: Table 5's are over inputs with ddof = 0 (the spread of the
+evaluations themselves); Table 9's are over seeds with ddof = 1 (the sample standard
+deviation of repetitions), ``null`` with a single seed.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+import json
+import multiprocessing
+import os
+import platform
+import subprocess
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm.auto import tqdm
+
+from sgeval._validation import check_choice, check_int
+from sgeval.errors import ConfigError, describe
+from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
+from sgeval.experiments.paper import VIBRATIONS
+from sgeval.experiments.tables import sweep_markdown, sweep_rows
+from sgeval.experiments.units import (
+    Unit,
+    UnitResult,
+    make_evaluator,
+    make_units,
+    run_unit,
+    unit_seeds,
+)
+
+__all__ = [
+    "BACKENDS",
+    "ExperimentResult",
+    "load_experiment",
+    "package_versions",
+    "run_experiment",
+    "summarize",
+]
+
+BACKENDS = ("local", "ray")
+AnyConfig = Table5Config | Table9Config | SweepConfig
+Table = dict[str, NDArray[Any]]
+
+SEED_DERIVATION = (
+    "numpy.random.SeedSequence(seed).spawn(2) -> [environment, agent]; each child's "
+    "generate_state(1)[0] is the 32-bit seed; independent of the method and option set"
+)
+STD_DDOF = {"table5": "0 (over inputs)", "table9": "1 (over seeds)"}
+
+
+@dataclass
+class ExperimentResult:
+    """What :func:`run_experiment` returns.
+
+    Attributes:
+        config: the config that was run.
+        out_dir: the run folder.
+        units: every unit, in canonical order.
+        results: their results, in the same order.
+        summary: the content of ``summary.json``.
+        files: name -> path of each file written (``config``, ``trials``, ...).
+        n_run: units run by this call.
+        n_skipped: units found finished in ``out_dir`` and not run again.
+        wall_time_s: this call's wall time.
+    """
+
+    config: AnyConfig
+    out_dir: Path
+    units: tuple[Unit, ...]
+    results: tuple[UnitResult, ...]
+    summary: dict[str, Any]
+    files: dict[str, Path] = field(default_factory=dict)
+    n_run: int = 0
+    n_skipped: int = 0
+    wall_time_s: float = 0.0
+
+    @property
+    def experiment(self) -> str:
+        """``"table5"``, ``"table9"`` or ``"sweep"``."""
+        return _kind(self.config)
+
+    def table(self, name: str) -> Table:
+        """One table over all units, with ``option_set``, ``method`` and ``seed`` columns first.
+
+        Args:
+            name: ``"trials"``, ``"inputs"`` or ``"actions"``.
+        """
+        return _concat(self.results, name)
+
+    def result(self, method: str, seed: int, option_set: str = "base") -> UnitResult:
+        """The result of one unit."""
+        for unit, res in zip(self.units, self.results, strict=True):
+            if unit.method == method and unit.seed == seed and unit.option_label == option_set:
+                return res
+        raise ConfigError(
+            f"no unit with method={method!r}, seed={seed!r}, option_set={option_set!r}"
+        )
+
+
+def _kind(config: Any) -> str:
+    if isinstance(config, SweepConfig):
+        return "sweep"
+    if isinstance(config, Table5Config | Table9Config):
+        return config.experiment
+    raise ConfigError(
+        f"config must be a Table5Config, Table9Config or SweepConfig, got {describe(config)}"
+    )
+
+
+# -- provenance ---------------------------------------------------------------------------
+_PACKAGES = ("numpy", "scipy", "scikit-learn", "numba", "gymnasium", "tqdm", "matplotlib", "sgeval")
+
+
+def package_versions(extra: Iterable[str] = ()) -> dict[str, str | None]:
+    """Installed versions of the packages a run depends on (None when not installed)."""
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in (*_PACKAGES, *extra):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _git_commit() -> str | None:
+    try:
+        proc = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    text = proc.stdout.strip()
+    return text if proc.returncode == 0 and text else None
+
+
+# -- files ----------------------------------------------------------------------------------
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".tmp-{path.name}-{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _json_bytes(obj: Any) -> bytes:
+    return (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode()
+
+
+def _save_unit(units_dir: Path, result: UnitResult) -> None:
+    arrays: dict[str, Any] = {}
+    for tname, cols in result.tables.items():
+        for col, arr in cols.items():
+            arrays[f"{tname}.{col}"] = arr
+    meta = {
+        "unit_id": result.unit_id,
+        "experiment": result.experiment,
+        "method": result.method,
+        "seed": result.seed,
+        "options": [list(kv) for kv in result.options],
+        "columns": {t: list(c) for t, c in result.tables.items()},
+        "meta": result.meta,
+    }
+    arrays["__meta__"] = np.array(json.dumps(meta))
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    _atomic_write(units_dir / f"{result.unit_id}.npz", buf.getvalue())
+
+
+def _load_unit(path: Path) -> UnitResult:
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["__meta__"]))
+        tables = {t: {c: data[f"{t}.{c}"] for c in cols} for t, cols in meta["columns"].items()}
+    return UnitResult(
+        meta["unit_id"],
+        meta["experiment"],
+        meta["method"],
+        int(meta["seed"]),
+        tuple((str(k), str(v)) for k, v in meta["options"]),
+        tables,
+        meta["meta"],
+    )
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)  # shortest round-trip form: the files are bit-exact
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    return str(v)
+
+
+def _csv_bytes(table: Table, *, gz: bool) -> bytes:
+    cols = list(table)
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(cols)
+    lists = [table[c].tolist() for c in cols]
+    writer.writerows([_cell(v) for v in row] for row in zip(*lists, strict=True))
+    raw = text.getvalue().encode()
+    if not gz:
+        return raw
+    out = io.BytesIO()
+    with gzip.GzipFile(filename="", mode="wb", fileobj=out, mtime=0) as fh:  # mtime 0: same bytes
+        fh.write(raw)
+    return out.getvalue()
+
+
+def _concat(results: Sequence[UnitResult], name: str) -> Table:
+    parts = [r for r in results if name in r.tables]
+    if not parts:
+        return {}
+    out: Table = {}
+    lengths = [len(next(iter(r.tables[name].values()))) for r in parts]
+    label = [",".join(f"{k}={v}" for k, v in r.options) or "base" for r in parts]
+    out["option_set"] = np.repeat(np.asarray(label), lengths)
+    out["method"] = np.repeat(np.asarray([r.method for r in parts]), lengths)
+    out["seed"] = np.repeat(np.asarray([r.seed for r in parts], dtype=np.int64), lengths)
+    for col in parts[0].tables[name]:
+        out[col] = np.concatenate([r.tables[name][col] for r in parts])
+    return out
+
+
+# -- summaries ------------------------------------------------------------------------------
+def _summary_table5(results: Sequence[UnitResult], config: Table5Config) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for method in config.methods:
+        mine = [r.tables["inputs"] for r in results if r.method == method]
+        values = np.concatenate([t[config.average] for t in mine])
+        zones = np.concatenate([t["vibration"] for t in mine])
+        per: dict[str, Any] = {}
+        for letter, name in VIBRATIONS.items():
+            sel = values[zones == letter]
+            if sel.size:
+                per[name] = {"mean": float(np.mean(sel)), "std": float(np.std(sel, ddof=0))}
+        out[method] = per
+    return out
+
+
+def _summary_table9(results: Sequence[UnitResult], config: Table9Config) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for method in config.methods:
+        by_seed = {r.seed: r for r in results if r.method == method}
+        totals = [int(by_seed[s].tables["trials"]["actions"].sum()) for s in config.seed_list]
+        arr = np.asarray(totals, dtype=np.float64)
+        out[method] = {
+            "total_actions_mean": float(arr.mean()),
+            "total_actions_std": float(arr.std(ddof=1)) if arr.size > 1 else None,
+            "total_actions_per_seed": totals,
+        }
+    return out
+
+
+def summarize(config: AnyConfig, results: Sequence[UnitResult]) -> dict[str, Any]:
+    """The ``summary.json`` of a run from its unit results (see the module docstring)."""
+    if isinstance(config, Table5Config):
+        return {"table5": _summary_table5(results, config)}
+    if isinstance(config, Table9Config):
+        return {"table9": _summary_table9(results, config)}
+    points = []
+    for point in config.points():
+        cfg = config.config_at(point)
+        label = ",".join(f"{k}={v}" for k, v in point.items()) or "base"
+        mine = [
+            r for r in results if (",".join(f"{k}={v}" for k, v in r.options) or "base") == label
+        ]
+        stats = (
+            _summary_table5(mine, cfg)
+            if isinstance(cfg, Table5Config)
+            else _summary_table9(mine, cfg)
+        )
+        points.append({"option_set": label, "readings": dict(point), config.experiment: stats})
+    grid = {rid: list(names) for rid, names in config.grid}
+    return {"sweep": {"experiment": config.experiment, "grid": grid, "points": points}}
+
+
+# -- execution ------------------------------------------------------------------------------
+def _run_local(
+    pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
+) -> None:
+    if jobs == 1:
+        for unit in pending:
+            on_done(run_unit(unit, progress=progress))
+        return
+    # spawn, not fork: the parent may hold threads (tqdm, numba) that fork would copy
+    # in a locked state.
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx)
+    try:
+        futures = [pool.submit(run_unit, unit) for unit in pending]
+        for fut in as_completed(futures):
+            on_done(fut.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+def _run_ray(
+    pending: list[Unit], jobs: int, address: str | None, on_done: Callable[[UnitResult], None]
+) -> None:
+    try:
+        import ray
+    except ImportError as exc:  # pragma: no cover - ray is installed in the dev environment
+        raise ConfigError(
+            "backend 'ray' needs the optional dependency ray (pip install 'sgeval[ray]')"
+        ) from exc
+    started = False
+    if not ray.is_initialized():
+        if address is None:
+            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        started = True
+    try:
+        task = ray.remote(num_cpus=1)(run_unit)
+        refs = [task.remote(unit) for unit in pending]
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            on_done(ray.get(ready[0]))
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _prepare(out: Path, header: dict[str, Any], record: dict[str, Any]) -> None:
+    path = out / "config.json"
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(
+                f"out_dir {str(out)!r} has an unreadable config.json ({exc})"
+            ) from exc
+        if old.get("experiment") != header["experiment"] or old.get("config") != header["config"]:
+            old_cfg = old.get("config") if isinstance(old.get("config"), dict) else {}
+            diff = sorted(
+                k
+                for k in set(old_cfg) | set(header["config"])
+                if old_cfg.get(k) != header["config"].get(k)
+            )
+            if old.get("experiment") != header["experiment"]:
+                diff.insert(0, "experiment")
+            raise ConfigError(
+                f"out_dir {str(out)!r} holds a run of a different configuration "
+                f"(differs in {diff}); use another out_dir or remove it"
+            )
+        return
+    _atomic_write(path, _json_bytes({**header, **record}))
+
+
+def run_experiment(
+    config: AnyConfig,
+    out_dir: str | os.PathLike[str],
+    *,
+    jobs: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    progress: bool = True,
+) -> ExperimentResult:
+    """Run (or resume) an experiment or a sweep and write its folder.
+
+    Args:
+        config: a :class:`Table5Config`, :class:`Table9Config` or :class:`SweepConfig`.
+        out_dir: the run folder (created if missing). A folder that already holds a run
+            of the same config is resumed: its finished units are not run again. A
+            folder holding a different config is refused.
+        jobs: parallel workers, >= 1. With 1 (local) the units run in this process.
+        backend: ``"local"`` (a process pool) or ``"ray"`` (Ray tasks; ``import ray``
+            happens only here).
+        address: Ray cluster address (``"auto"``, ``"ray://host:10001"``); None starts a
+            local Ray instance with ``num_cpus=jobs``. Only with ``backend="ray"``.
+        progress: show tqdm bars (over units, and over trials when ``jobs == 1`` locally).
+
+    Returns:
+        The :class:`ExperimentResult`; the same results for any ``jobs``, backend, order
+        of completion and number of interruptions.
+
+    Raises:
+        ConfigError: a bad argument, a folder holding a different config, or a predictor
+            that cannot be built.
+    """
+    kind = _kind(config)
+    jobs = check_int("jobs", jobs, minimum=1)
+    check_choice("backend", backend, BACKENDS)
+    if address is not None and (backend != "ray" or not isinstance(address, str)):
+        raise ConfigError(
+            f"address is only used with backend='ray' and must be a str, got {address!r}"
+        )
+    if not isinstance(progress, bool):
+        raise ConfigError(f"progress must be a bool, got {describe(progress)}")
+    start = time.perf_counter()
+    units = make_units(config)
+    for unit in {u.config: u for u in units}.values():  # fail fast, before any worker starts
+        make_evaluator(unit.config, unit.method)
+
+    out = Path(out_dir)
+    units_dir = out / "units"
+    units_dir.mkdir(parents=True, exist_ok=True)
+    header = {"experiment": kind, "config": config.to_dict()}
+    record = {
+        "units": [
+            {
+                "unit_id": u.unit_id,
+                "method": u.method,
+                "seed": u.seed,
+                "options": dict(u.options),
+                "env_seed": unit_seeds(u.seed)[0],
+                "agent_seed": unit_seeds(u.seed)[1],
+            }
+            for u in units
+        ],
+        "seed_derivation": SEED_DERIVATION,
+        "std_ddof": STD_DDOF,
+        "versions": package_versions(("ray",) if backend == "ray" else ()),
+        "git_commit": _git_commit(),
+    }
+    _prepare(out, header, record)
+    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
+        stale.unlink(missing_ok=True)
+
+    done: dict[str, UnitResult] = {}
+    for unit in units:
+        path = units_dir / f"{unit.unit_id}.npz"
+        if path.exists():
+            try:
+                done[unit.unit_id] = _load_unit(path)
+            except (OSError, ValueError, KeyError) as exc:  # unreadable: run it again
+                del exc
+    pending = [u for u in units if u.unit_id not in done]
+    n_skipped = len(units) - len(pending)
+
+    bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
+
+    def on_done(result: UnitResult) -> None:
+        _save_unit(units_dir, result)
+        done[result.unit_id] = result
+        bar.update(1)
+
+    try:
+        if pending:
+            if backend == "ray":
+                _run_ray(pending, jobs, address, on_done)
+            else:
+                _run_local(pending, jobs, progress, on_done)
+    finally:
+        bar.close()
+
+    results = tuple(done[u.unit_id] for u in units)
+    summary = summarize(config, results)
+    files = {"config": out / "config.json", "units": units_dir}
+    writes: list[tuple[str, str, bool]] = [("trials", "trials.csv", False)]
+    if any("inputs" in r.tables for r in results):
+        writes.append(("inputs", "inputs.csv.gz", True))
+    if any("actions" in r.tables for r in results):
+        writes.append(("actions", "actions.csv.gz", True))
+    for name, fname, gz in writes:
+        _atomic_write(out / fname, _csv_bytes(_concat(results, name), gz=gz))
+        files[name] = out / fname
+    _atomic_write(out / "summary.json", _json_bytes(summary))
+    files["summary"] = out / "summary.json"
+    if isinstance(config, SweepConfig):
+        rows = sweep_rows(summary["sweep"])
+        sweep_table = {k: np.asarray([r[k] for r in rows]) for k in rows[0]} if rows else {}
+        _atomic_write(out / "sweep.csv", _csv_bytes(sweep_table, gz=False))
+        _atomic_write(out / "sweep.md", (sweep_markdown(rows) + "\n").encode())
+        files["sweep_csv"] = out / "sweep.csv"
+        files["sweep_md"] = out / "sweep.md"
+    return ExperimentResult(
+        config=config,
+        out_dir=out,
+        units=tuple(units),
+        results=results,
+        summary=summary,
+        files=files,
+        n_run=len(pending),
+        n_skipped=n_skipped,
+        wall_time_s=time.perf_counter() - start,
+    )
+
+
+def load_experiment(out_dir: str | os.PathLike[str]) -> ExperimentResult:
+    """Read a finished run folder back (no unit is run, nothing is written).
+
+    Raises:
+        ConfigError: no ``config.json``, or some units are not finished (resume the run
+            with :func:`run_experiment` first).
+    """
+    out = Path(out_dir)
+    path = out / "config.json"
+    if not path.exists():
+        raise ConfigError(f"out_dir {str(out)!r} has no config.json: not a run folder")
+    from sgeval.experiments.config import config_from_dict
+
+    header = json.loads(path.read_text())
+    config = config_from_dict(header["experiment"], header["config"])
+    units = make_units(config)
+    missing = [u.unit_id for u in units if not (out / "units" / f"{u.unit_id}.npz").exists()]
+    if missing:
+        raise ConfigError(
+            f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
+            "run the experiment again on this folder to finish them"
+        )
+    results = tuple(_load_unit(out / "units" / f"{u.unit_id}.npz") for u in units)
+    names = {
+        "config": "config.json",
+        "units": "units",
+        "trials": "trials.csv",
+        "inputs": "inputs.csv.gz",
+        "actions": "actions.csv.gz",
+        "summary": "summary.json",
+        "sweep_csv": "sweep.csv",
+        "sweep_md": "sweep.md",
+    }
+    files = {k: out / v for k, v in names.items() if (out / v).exists()}
+    return ExperimentResult(config, out, tuple(units), results, summarize(config, results), files)

@@ -1,0 +1,413 @@
+"""SVRPredictor: the protocol, the three engines' bookkeeping, validation and persistence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.svm import SVR
+
+from sgeval.errors import ConfigError, InputError
+from sgeval.predictors.base import Predictor
+from sgeval.predictors.base import predict_sequence as base_predict_sequence
+from sgeval.predictors.svr import SVRPredictor
+
+ENGINES = ["sklearn", "exact", "fast"]
+
+
+def stream(n: int, amplitude: float = 2.5, seed: int = 0) -> np.ndarray:
+    return amplitude * np.random.default_rng(seed).uniform(-1.0, 1.0, n)
+
+
+def loop(p: SVRPredictor, psis: np.ndarray) -> np.ndarray:
+    out = np.empty(len(psis))
+    for j, psi in enumerate(psis):
+        out[j] = p.predict_next()
+        p.update(float(psi))
+    return out
+
+
+# --------------------------------------------------------------------------- protocol
+
+
+def test_is_a_predictor() -> None:
+    assert isinstance(SVRPredictor(), Predictor)
+
+
+def test_training_data_ar_known_answer() -> None:
+    p = SVRPredictor(engine="sklearn", window=2, max_samples=3)
+    for v in [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]:
+        p.update(v)
+    X, y, q = p.training_data()
+    # pairs j = 2..5 are ([1,2]->3, [2,3]->4, [3,4]->5, [4,5]->6); the last 3 are kept
+    np.testing.assert_array_equal(X, [[2.0, 3.0], [3.0, 4.0], [4.0, 5.0]])
+    np.testing.assert_array_equal(y, [4.0, 5.0, 6.0])
+    np.testing.assert_array_equal(q, [5.0, 6.0])
+
+
+def test_training_data_time_known_answer() -> None:
+    p = SVRPredictor(engine="sklearn", features="time", max_samples=2)
+    for v in [7.0, 8.0, 9.0]:
+        p.update(v)
+    X, y, q = p.training_data()
+    np.testing.assert_array_equal(X, [[1.0], [2.0]])
+    np.testing.assert_array_equal(y, [8.0, 9.0])
+    np.testing.assert_array_equal(q, [3.0])
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a9_fallback_first_inputs(engine: str) -> None:
+    p = SVRPredictor(engine=engine, window=3)
+    psis = [1.0, 2.0, 6.0, 4.0]
+    f = loop(p, np.array(psis))
+    # no input yet -> 0; then the mean of the inputs so far while there is no pair
+    assert f[0] == 0.0
+    assert f[1] == 1.0
+    assert f[2] == 1.5
+    assert f[3] == 3.0
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_min_samples_extends_fallback(engine: str) -> None:
+    psis = stream(8, seed=3)
+    p = SVRPredictor(engine=engine, min_samples=4)
+    f = loop(p, psis)
+    for n in range(5):  # n inputs give n-1 pairs < 4
+        expected = float(np.mean(psis[:n])) if n else 0.0
+        assert f[n] == expected
+    assert f[5] != float(np.mean(psis[:5]))
+
+
+def test_sklearn_engine_equals_direct_fit() -> None:
+    psis = stream(12, seed=4)
+    p = SVRPredictor(engine="sklearn", window=2)
+    for v in psis:
+        p.update(float(v))
+    X = np.array([psis[j - 2 : j] for j in range(2, 12)])
+    y = psis[2:12]
+    model = SVR(kernel="rbf", C=1.0, epsilon=0.1, gamma="scale", tol=1e-3).fit(X, y)
+    assert p.predict_next() == float(model.predict(psis[10:12].reshape(1, -1))[0])
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_predict_sequence_equals_loop(engine: str) -> None:
+    psis = stream(130, amplitude=9.5, seed=5)
+    a = SVRPredictor(engine=engine, max_samples=40)
+    b = SVRPredictor(engine=engine, max_samples=40)
+    np.testing.assert_array_equal(a.predict_sequence(psis), loop(b, psis))
+    # and the states agree afterwards
+    assert a.predict_next() == b.predict_next()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_predict_sequence_continues_from_state(engine: str) -> None:
+    psis = stream(60, seed=6)
+    a = SVRPredictor(engine=engine)
+    b = SVRPredictor(engine=engine)
+    whole = a.predict_sequence(psis)
+    first = b.predict_sequence(psis[:25])
+    rest = b.predict_sequence(psis[25:])
+    np.testing.assert_array_equal(whole, np.concatenate([first, rest]))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_base_predict_sequence_uses_fast_path(engine: str) -> None:
+    psis = stream(30, seed=7)
+    a = SVRPredictor(engine=engine)
+    b = SVRPredictor(engine=engine)
+    np.testing.assert_array_equal(base_predict_sequence(a, psis), b.predict_sequence(psis))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_repeated_predict_next_is_stable(engine: str) -> None:
+    p = SVRPredictor(engine=engine)
+    for v in stream(20, seed=8):
+        p.update(float(v))
+    first = p.predict_next()
+    assert p.predict_next() == first
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_reset_forgets(engine: str) -> None:
+    psis = stream(50, seed=9)
+    p = SVRPredictor(engine=engine)
+    p.predict_sequence(stream(70, amplitude=9.5, seed=10))
+    p.reset()
+    assert p.n_inputs == 0
+    assert p.predict_next() == 0.0
+    np.testing.assert_array_equal(
+        p.predict_sequence(psis), SVRPredictor(engine=engine).predict_sequence(psis)
+    )
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_same_seed_determinism(engine: str) -> None:
+    a = SVRPredictor(engine=engine).predict_sequence(stream(40, seed=11))
+    b = SVRPredictor(engine=engine).predict_sequence(stream(40, seed=11))
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_window_sliding_keeps_last_pairs(engine: str) -> None:
+    # with max_samples pairs kept, the forecast only depends on the last max_samples + k inputs
+    psis = stream(40, seed=12)
+    long = SVRPredictor(engine=engine, max_samples=10, window=2)
+    long.predict_sequence(psis)
+    short = SVRPredictor(engine="sklearn", max_samples=10, window=2)
+    X_long, y_long, q_long = long.training_data()
+    short_hist = psis[-12:]
+    X = np.array([short_hist[j - 2 : j] for j in range(2, 12)])
+    np.testing.assert_array_equal(X_long, X)
+    np.testing.assert_array_equal(y_long, short_hist[2:])
+    np.testing.assert_array_equal(q_long, psis[-2:])
+    assert short.n_pairs == 0
+    assert long.n_pairs == 10
+
+
+# --------------------------------------------------------------------------- edge cases
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_constant_input(engine: str) -> None:
+    # zero variance: gamma="scale" falls back to 1, and every residual is inside the tube
+    p = SVRPredictor(engine=engine)
+    f = p.predict_sequence(np.full(30, 1.7))
+    assert np.all(np.abs(f[1:] - 1.7) < 1e-12)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_one_training_pair(engine: str) -> None:
+    # one pair: no support vector, rho is the midpoint of the bounds, the forecast is y_0
+    p = SVRPredictor(engine=engine)
+    p.update(0.3)
+    p.update(-1.2)
+    assert math.isclose(p.predict_next(), -1.2, abs_tol=1e-12)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_window_larger_than_history(engine: str) -> None:
+    p = SVRPredictor(engine=engine, window=6)
+    psis = stream(7, seed=13)
+    f = loop(p, psis)
+    for n in range(1, 7):
+        assert f[n] == float(np.mean(psis[:n]))
+    assert p.n_pairs == 1
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_time_features_run(engine: str) -> None:
+    psis = stream(50, seed=14)
+    a = SVRPredictor(engine=engine, features="time")
+    b = SVRPredictor(engine=engine, features="time")
+    np.testing.assert_array_equal(a.predict_sequence(psis), loop(b, psis))
+
+
+def test_fast_engine_close_to_exact() -> None:
+    psis = stream(300, amplitude=2.5, seed=15)
+    exact = SVRPredictor(engine="exact")
+    fast = SVRPredictor(engine="fast")
+    fe = np.concatenate([_action(exact, psis[i : i + 100]) for i in range(0, 300, 100)])
+    ff = np.concatenate([_action(fast, psis[i : i + 100]) for i in range(0, 300, 100)])
+    # both stop once the maximal KKT violation is below tol; the forecasts then differ
+    # by a small multiple of tol (documented bound: 2e-2 in units of the input amplitude)
+    assert np.max(np.abs(fe - ff)) <= 2e-2 * 2.5
+    assert np.max(np.abs(fe - ff)) > 0.0
+
+
+def _action(p: SVRPredictor, psis: np.ndarray) -> np.ndarray:
+    p.reset()
+    return p.predict_sequence(psis)
+
+
+# --------------------------------------------------------------------------- persistence
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("split", [0, 1, 17, 45])
+@pytest.mark.parametrize("cached", [False, True])
+def test_state_dict_round_trip(engine: str, split: int, cached: bool) -> None:
+    psis = stream(70, amplitude=9.5, seed=16)
+    a = SVRPredictor(engine=engine, max_samples=20, window=2)
+    a.predict_sequence(psis[:split])
+    if cached:
+        a.predict_next()
+    state = a.state_dict()
+    b = SVRPredictor(engine=engine, max_samples=20, window=2)
+    b.predict_sequence(stream(9, seed=17))  # state to be overwritten
+    b.load_state_dict(state)
+    assert b.n_inputs == a.n_inputs
+    np.testing.assert_array_equal(
+        a.predict_sequence(psis[split:]), b.predict_sequence(psis[split:])
+    )
+
+
+def test_state_dict_contents() -> None:
+    p = SVRPredictor(engine="fast", max_samples=5)
+    p.predict_sequence(stream(12, seed=18))
+    state = p.state_dict()
+    assert state["n_inputs"] == 12
+    np.testing.assert_array_equal(state["history"], stream(12, seed=18)[-6:])
+    assert state["alpha"].shape == (5,)
+    assert state["alpha_star"].shape == (5,)
+    assert np.all((state["alpha"] >= 0) & (state["alpha"] <= p.C))
+    assert state["cached_forecast"] is None
+
+
+def test_load_state_dict_rejects_other_config() -> None:
+    state = SVRPredictor(engine="exact").state_dict()
+    with pytest.raises(ConfigError, match="config"):
+        SVRPredictor(engine="exact", window=2).load_state_dict(state)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field"),
+    [
+        (lambda s: s.pop("history"), "history"),
+        (lambda s: s.update(history=np.array([np.nan])), "history"),
+        (lambda s: s.update(n_inputs=-1), "n_inputs"),
+        (lambda s: s.update(history=np.zeros(3)), "history"),
+        (lambda s: s.pop("alpha"), "alpha"),
+        (lambda s: s.update(alpha=np.zeros(1)), "alpha"),
+        (lambda s: s.update(cached_forecast=math.inf), "cached_forecast"),
+    ],
+)
+def test_load_state_dict_rejects_malformed(mutate: object, field: str) -> None:
+    p = SVRPredictor(engine="fast")
+    p.predict_sequence(stream(5, seed=19))
+    state = p.state_dict()
+    mutate(state)  # type: ignore[operator]
+    with pytest.raises((InputError, ConfigError), match=field):
+        SVRPredictor(engine="fast").load_state_dict(state)
+
+
+def test_load_state_dict_rejects_non_dict() -> None:
+    with pytest.raises(InputError, match="state"):
+        SVRPredictor().load_state_dict([1, 2])  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+def test_defaults_and_repr() -> None:
+    p = SVRPredictor()
+    assert (p.engine, p.features, p.window, p.C, p.epsilon, p.gamma, p.tol) == (
+        "exact",
+        "ar",
+        1,
+        1.0,
+        0.1,
+        "scale",
+        1e-3,
+    )
+    assert (p.max_samples, p.min_samples) == (100, 1)
+    q = eval(repr(SVRPredictor(engine="fast", gamma=0.5, window=3)), {"SVRPredictor": SVRPredictor})
+    assert repr(q) == repr(SVRPredictor(engine="fast", gamma=0.5, window=3))
+    assert q.gamma == 0.5
+
+
+BASE_STREAM = stream(140, amplitude=2.5, seed=20)
+
+
+def _run(**kwargs: object) -> np.ndarray:
+    p = SVRPredictor(**kwargs)  # type: ignore[arg-type]
+    return p.predict_sequence(BASE_STREAM)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"engine": "fast"},
+        {"features": "time"},
+        {"window": 2},
+        {"C": 0.3},
+        {"epsilon": 0.5},
+        {"gamma": 3.0},
+        {"tol": 0.5},
+        {"max_samples": 20},
+        {"min_samples": 10},
+    ],
+)
+def test_each_argument_changes_behaviour(change: dict[str, object]) -> None:
+    assert not np.array_equal(_run(engine="exact"), _run(**{"engine": "exact", **change}))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"engine": "libsvm"}, "engine"),
+        ({"engine": 1}, "engine"),
+        ({"features": "lags"}, "features"),
+        ({"window": 0}, "window"),
+        ({"window": 1.5}, "window"),
+        ({"window": True}, "window"),
+        ({"C": 0.0}, "C"),
+        ({"C": -1.0}, "C"),
+        ({"C": math.nan}, "C"),
+        ({"C": "1"}, "C"),
+        ({"epsilon": -0.1}, "epsilon"),
+        ({"epsilon": math.inf}, "epsilon"),
+        ({"gamma": "auto"}, "gamma"),
+        ({"gamma": 0.0}, "gamma"),
+        ({"gamma": -2.0}, "gamma"),
+        ({"gamma": None}, "gamma"),
+        ({"tol": 0.0}, "tol"),
+        ({"max_samples": 0}, "max_samples"),
+        ({"max_samples": 2.0}, "max_samples"),
+        ({"min_samples": 0}, "min_samples"),
+        ({"min_samples": 101}, "min_samples"),
+    ],
+)
+def test_bad_arguments_raise_config_error(kwargs: dict[str, object], field: str) -> None:
+    with pytest.raises(ConfigError, match=field) as info:
+        SVRPredictor(**kwargs)  # type: ignore[arg-type]
+    value = next(iter(kwargs.values()))
+    assert repr(value) in str(info.value) or str(value) in str(info.value)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "1.0", None, True])
+def test_bad_psi_raises_input_error(engine: str, bad: object) -> None:
+    p = SVRPredictor(engine=engine)
+    with pytest.raises(InputError, match="psi"):
+        p.update(bad)  # type: ignore[arg-type]
+    assert p.n_inputs == 0
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_bad_sequence_raises_and_keeps_state(engine: str) -> None:
+    p = SVRPredictor(engine=engine)
+    p.predict_sequence(np.array([0.1, 0.2]))
+    with pytest.raises(InputError, match="psis"):
+        p.predict_sequence(np.array([0.3, np.nan]))
+    with pytest.raises(InputError, match="psis"):
+        p.predict_sequence(np.zeros((2, 2)))
+    assert p.n_inputs == 2
+
+
+# --------------------------------------------------------------------------- properties
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    psis=st.lists(
+        st.floats(min_value=-10, max_value=10, allow_nan=False, allow_infinity=False),
+        min_size=0,
+        max_size=40,
+    ),
+    engine=st.sampled_from(["exact", "fast"]),
+    window=st.integers(min_value=1, max_value=4),
+    features=st.sampled_from(["ar", "time"]),
+)
+def test_property_sequence_equals_loop(
+    psis: list[float], engine: str, window: int, features: str
+) -> None:
+    arr = np.array(psis, dtype=np.float64)
+    a = SVRPredictor(engine=engine, window=window, features=features, max_samples=15)
+    b = SVRPredictor(engine=engine, window=window, features=features, max_samples=15)
+    fa = a.predict_sequence(arr)
+    fb = loop(b, arr)
+    np.testing.assert_array_equal(fa, fb)
+    assert np.all(np.isfinite(fa))
