@@ -70,6 +70,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
         "--method", default="proposed", choices=["proposed", "prototype", "previous"]
     )
     parser.add_argument("--n-steps", type=int, default=256, help="PPO rollout length")
+    parser.add_argument("--n-epochs", type=int, default=10, help="PPO epochs per rollout")
     args = parser.parse_args(argv)
 
     env = make_env(args.method)
@@ -78,6 +79,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
         env,
         n_steps=args.n_steps,
         batch_size=min(64, args.n_steps),
+        n_epochs=args.n_epochs,
         seed=args.seed,
         device="cpu",
         verbose=0,

@@ -4,7 +4,7 @@ Importing the package registers the Gymnasium environments
 (``sgeval/VibrationCorridor-v0``, ``sgeval/VibrationGrid-v0``, ``sgeval/NoisyTVGrid-v0``).
 """
 
-from sgeval.errors import ConfigError, InputError, LifecycleError, SGEvalError
+from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, SGEvalError
 from sgeval.evaluators import (
     REGISTER,
     Evaluation,
@@ -30,6 +30,7 @@ __all__ = [
     "InputError",
     "LifecycleError",
     "MultiSensorEvaluator",
+    "PredictorError",
     "PreviousConstants",
     "ProposedConstants",
     "PrototypeConstants",

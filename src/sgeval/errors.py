@@ -12,6 +12,7 @@ __all__ = [
     "ConfigError",
     "InputError",
     "LifecycleError",
+    "PredictorError",
     "SGEvalError",
     "describe",
 ]
@@ -31,6 +32,10 @@ class InputError(SGEvalError):
 
 class LifecycleError(RuntimeError):
     """A stateful object was used out of order (e.g. ``observe`` outside an action)."""
+
+
+class PredictorError(RuntimeError):
+    """A predictor returned a forecast that is not a finite number."""
 
 
 def describe(value: Any) -> str:

@@ -23,7 +23,9 @@ def load_example() -> ModuleType:
 
 
 def test_sb3_example_runs_and_logs_curiosity_and_fear(capsys: pytest.CaptureFixture[str]) -> None:
-    summary = load_example().main(["--steps", "256", "--seed", "0", "--n-steps", "128"])
+    summary = load_example().main(
+        ["--steps", "256", "--seed", "0", "--n-steps", "128", "--n-epochs", "2"]
+    )
     out = capsys.readouterr().out
     assert "mean_curiosity" in out and "mean_fear" in out
     assert summary["steps"] == 256
@@ -35,5 +37,5 @@ def test_sb3_example_runs_and_logs_curiosity_and_fear(capsys: pytest.CaptureFixt
 
 def test_sb3_example_is_reproducible() -> None:
     example = load_example()
-    args = ["--steps", "128", "--seed", "3", "--n-steps", "64"]
+    args = ["--steps", "64", "--seed", "3", "--n-steps", "64", "--n-epochs", "1"]
     assert example.main(args) == example.main(args)

@@ -7,8 +7,8 @@ import pickle
 from typing import Any
 
 import pytest
-
 from _experiment_helpers import TINY_A, TINY_B, tiny5, tiny9
+
 from sgeval.errors import ConfigError
 from sgeval.experiments import (
     OPTION_REGISTER,
@@ -50,7 +50,7 @@ def test_table5_defaults() -> None:
 
 def test_quick_variants() -> None:
     q = Table9Config.quick()
-    assert (q.seeds, q.trials, q.switch_after) == (2, 200, 100)
+    assert (q.seeds, q.trials, q.switch_after) == (2, 100, 50)
     assert Table9Config.quick(trials=50).trials == 50
     assert Table5Config.quick() == Table5Config()
     s = SweepConfig.quick("table5")
@@ -134,7 +134,9 @@ def test_replace_validates_and_names_unknown_fields() -> None:
 def test_table9_validation_names_the_field(field: str, value: Any) -> None:
     with pytest.raises(ConfigError) as err:
         tiny9(**{field: value})
-    key = {"amplitudes": "amplitudes", "readings": "readings", "layouts": "layouts"}.get(field, field)
+    key = {"amplitudes": "amplitudes", "readings": "readings", "layouts": "layouts"}.get(
+        field, field
+    )
     assert key in str(err.value)
 
 
@@ -194,7 +196,9 @@ def test_reading_errors_name_the_field() -> None:
 
 # -- sweeps --------------------------------------------------------------------------------
 def test_sweep_points_and_round_trip() -> None:
-    s = SweepConfig(experiment="table9", base=tiny9(), grid={"A7": ["ar-1", "time"], "A1": ["additive"]})
+    s = SweepConfig(
+        experiment="table9", base=tiny9(), grid={"A7": ["ar-1", "time"], "A1": ["additive"]}
+    )
     assert s.points() == [{"A7": "ar-1", "A1": "additive"}, {"A7": "time", "A1": "additive"}]
     assert s.config_at(s.points()[1]).features == "time"
     back = SweepConfig.from_dict(json.loads(json.dumps(s.to_dict())))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -179,6 +180,19 @@ def test_constant_input(engine: str) -> None:
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_tiny_spread_overflowing_scale_gamma(engine: str) -> None:
+    # X.var() = 7.7e-311: 1 / var overflows; the protocol then uses gamma = 1 as for
+    # zero variance (scikit-learn alone would fit with gamma = inf and fail)
+    psis = np.array([0.0, 1.7554336979636665e-155, 1.0, 0.0, 0.5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        f = SVRPredictor(engine=engine).predict_sequence(psis)
+    assert np.all(np.isfinite(f))
+    ref = SVRPredictor(engine="sklearn").predict_sequence(psis)
+    assert np.max(np.abs(f - ref)) <= (1e-9 if engine != "fast" else 0.05)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_one_training_pair(engine: str) -> None:
     # one pair: no support vector, rho is the midpoint of the bounds, the forecast is y_0
     p = SVRPredictor(engine=engine)
@@ -211,10 +225,12 @@ def test_fast_engine_close_to_exact() -> None:
     fast = SVRPredictor(engine="fast")
     fe = np.concatenate([_action(exact, psis[i : i + 100]) for i in range(0, 300, 100)])
     ff = np.concatenate([_action(fast, psis[i : i + 100]) for i in range(0, 300, 100)])
-    # both stop once the maximal KKT violation is below tol; the forecasts then differ
-    # by a small multiple of tol (documented bound: 2e-2 in units of the input amplitude)
-    assert np.max(np.abs(fe - ff)) <= 2e-2 * 2.5
-    assert np.max(np.abs(fe - ff)) > 0.0
+    # both stop once the maximal KKT violation is below tol, from different starting
+    # points; the documented agreement: typically ~1e-4, at most 0.05
+    diff = np.abs(fe - ff)
+    assert np.max(diff) <= 0.05
+    assert np.median(diff) <= 1e-3
+    assert np.max(diff) > 0.0  # a different solver path, not a copy of the exact engine
 
 
 def _action(p: SVRPredictor, psis: np.ndarray) -> np.ndarray:
@@ -228,14 +244,15 @@ def _action(p: SVRPredictor, psis: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("split", [0, 1, 17, 45])
 @pytest.mark.parametrize("cached", [False, True])
-def test_state_dict_round_trip(engine: str, split: int, cached: bool) -> None:
+@pytest.mark.parametrize("gamma", ["scale", 0.5])
+def test_state_dict_round_trip(engine: str, split: int, cached: bool, gamma: object) -> None:
     psis = stream(70, amplitude=9.5, seed=16)
-    a = SVRPredictor(engine=engine, max_samples=20, window=2)
+    a = SVRPredictor(engine=engine, max_samples=20, window=2, gamma=gamma)  # type: ignore[arg-type]
     a.predict_sequence(psis[:split])
     if cached:
         a.predict_next()
     state = a.state_dict()
-    b = SVRPredictor(engine=engine, max_samples=20, window=2)
+    b = SVRPredictor(engine=engine, max_samples=20, window=2, gamma=gamma)  # type: ignore[arg-type]
     b.predict_sequence(stream(9, seed=17))  # state to be overwritten
     b.load_state_dict(state)
     assert b.n_inputs == a.n_inputs
@@ -253,6 +270,8 @@ def test_state_dict_contents() -> None:
     assert state["alpha"].shape == (5,)
     assert state["alpha_star"].shape == (5,)
     assert np.all((state["alpha"] >= 0) & (state["alpha"] <= p.C))
+    assert state["f"].shape == (5,)
+    assert 0 <= state["f_valid"] <= 5
     assert state["cached_forecast"] is None
 
 
@@ -271,6 +290,12 @@ def test_load_state_dict_rejects_other_config() -> None:
         (lambda s: s.update(history=np.zeros(3)), "history"),
         (lambda s: s.pop("alpha"), "alpha"),
         (lambda s: s.update(alpha=np.zeros(1)), "alpha"),
+        (lambda s: s.pop("f"), "f"),
+        (lambda s: s.update(f=np.zeros(2)), "f"),
+        (lambda s: s.update(f_valid=99), "f_valid"),
+        (lambda s: s.update(alpha=np.full(4, 2.0)), "alpha"),  # outside [0, C]
+        (lambda s: s.pop("kernel_gamma"), "kernel_gamma"),
+        (lambda s: s.update(kernel_gamma=-1.0), "kernel_gamma"),
         (lambda s: s.update(cached_forecast=math.inf), "cached_forecast"),
     ],
 )
@@ -411,3 +436,22 @@ def test_property_sequence_equals_loop(
     fb = loop(b, arr)
     np.testing.assert_array_equal(fa, fb)
     assert np.all(np.isfinite(fa))
+
+
+@pytest.mark.parametrize("gamma", [0.5, "scale"])
+def test_fast_warm_start_state_is_consistent(gamma: object) -> None:
+    # 80 inputs through a window of 30 pairs: the leaving pairs hand over their coefficients
+    p = SVRPredictor(engine="fast", gamma=gamma, max_samples=30)  # type: ignore[arg-type]
+    p.predict_sequence(stream(80, amplitude=2.5, seed=21))
+    p.predict_next()
+    state = p.state_dict()
+    beta = state["alpha"] - state["alpha_star"]
+    assert np.all((state["alpha"] >= 0) & (state["alpha"] <= p.C))
+    assert np.all((state["alpha_star"] >= 0) & (state["alpha_star"] <= p.C))
+    assert abs(beta.sum()) <= 1e-9  # the equality constraint of the dual
+    X, _, _ = p.training_data()
+    g = 0.5 if gamma == 0.5 else 1.0 / X.var()
+    K = np.exp(-g * (X - X.T) ** 2)
+    m = state["f_valid"]
+    assert m == 30
+    np.testing.assert_allclose(state["f"][:m], (K @ beta)[:m], atol=1e-9)

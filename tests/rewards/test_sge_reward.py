@@ -261,7 +261,8 @@ def test_noise_is_feared_more_than_a_learnable_signal_and_fear_does_not_habituat
     it is lowest on the first ~10 inputs and rises slightly after (fear weakens a
     little) in most but not all seeds. Measured over 40 draws, A in [1, 9.5]:
     late-minus-early EF across actions in [-0.037, +0.049]; EF on inputs 30-99 minus
-    inputs 0-9 in [-0.014, +0.079]; sinusoid-minus-noise EF >= 0.048 (>= 0.13 for A >= 2).
+    inputs 0-9 in [-0.014, +0.079]; sinusoid-minus-noise EF >= 0.048 (A = 1.49), and
+    >= 0.081 over 60 further draws with A in [2, 9.5].
     """
     rng = np.random.default_rng(seed)
     noise = run_actions(SGEReward(), amplitude * rng.uniform(-1, 1, size=(20, N)))

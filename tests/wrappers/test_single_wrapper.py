@@ -178,3 +178,15 @@ def test_config_errors_name_the_field(kwargs: dict[str, object], field: str) -> 
     args: dict[str, object] = {"module": CountReward(), **kwargs}
     with pytest.raises(ConfigError, match=field):
         IntrinsicRewardWrapper(ToySensorEnv(), **args)  # type: ignore[arg-type]
+
+
+def test_non_1d_sensor_info_is_left_in_the_info() -> None:
+    class TwoSensors(ToySensorEnv):
+        def step(self, action: object) -> tuple:  # type: ignore[override]
+            obs, r, term, trunc, info = super().step(action)
+            return obs, r, term, trunc, {"sensor": np.stack([info["sensor"], info["sensor"]])}
+
+    env = IntrinsicRewardWrapper(TwoSensors(), CountReward())
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(1)
+    assert info["intrinsic"] == 1.0 and info["sensor"].shape == (2, N_INPUTS)

@@ -46,8 +46,8 @@ class QLearningAgent:
 
     Example:
         >>> agent = QLearningAgent(3, 2, alpha=0.5, gamma=0.9, seed=0)
-        >>> agent.update(0, 1, 1.0, 1, terminated=False)
-        0.5
+        >>> agent.update(0, 1, 1.0, 1, terminated=False)  # the TD error
+        1.0
         >>> float(agent.q[0, 1]), agent.greedy(0)
         (0.5, 1)
     """

@@ -20,6 +20,7 @@ configuration errors are shown as one line without a traceback (exit status 2).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,7 +28,7 @@ from typing import Any
 
 from sgeval.errors import ConfigError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "usable_cores"]
 
 METHODS = ("previous", "prototype", "proposed")
 
@@ -93,17 +94,22 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
         "--predictor", choices=tuple(PREDICTORS), help="predictor of Eq. 6 (default svr)"
     )
     p.add_argument("--engine", choices=ENGINES, help="SVR engine (default exact)")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="parallel workers (default 1)")
+    p.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        help="parallel worker processes (default: every usable core; 1 runs in this process)",
+    )
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="where units run")
     p.add_argument("--address", help="Ray cluster address (with --backend ray)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     if experiment in (None, "table9"):
         g = p.add_argument_group("Table 9 options")
         g.add_argument(
-            "--trials", type=_positive_int, help="trials per run (default 800; quick 200)"
+            "--trials", type=_positive_int, help="trials per run (default 800; quick 100)"
         )
         g.add_argument(
-            "--switch-after", type=_positive_int, help="trials on layout a (default 400; quick 100)"
+            "--switch-after", type=_positive_int, help="trials on layout a (default 400; quick 50)"
         )
         g.add_argument(
             "--max-steps",
@@ -187,13 +193,21 @@ def _config(experiment: str, args: argparse.Namespace) -> Any:
     return with_readings(cfg.replace(**changes), resolve_preset(args.reading))
 
 
+def usable_cores() -> int:
+    """CPU cores this process may run on (the default of ``--jobs``)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(os.cpu_count() or 1, 1)
+
+
 def _run(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
     from sgeval.experiments import run_experiment
 
     return run_experiment(
         cfg,
         out,
-        jobs=args.jobs,
+        jobs=args.jobs if args.jobs is not None else usable_cores(),
         backend=args.backend,
         address=args.address,
         progress=not args.no_progress,
@@ -222,7 +236,7 @@ def _print_result(result: Any, files: dict[str, Path], args: argparse.Namespace)
             f"Table 9 (total actions over {cfg.trials} trials, switch after {cfg.switch_after}, "
             f"mean ± std over {cfg.seeds} seed(s)) vs the paper (800 trials, 5 seeds):"
         )
-        print(table9_markdown(result.summary["table9"]))
+        print(table9_markdown(result.summary["table9"], trials=cfg.trials))
     else:
         print(f"Sweep over {result.config.experiment}:")
         print(sweep_markdown(sweep_rows(result.summary["sweep"])))

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from sgeval import formulas as F
 from sgeval._validation import as_finite_array, check_choice
-from sgeval.errors import ConfigError, InputError, LifecycleError, describe
+from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, describe
 from sgeval.evaluators import _kernel as K
 from sgeval.evaluators.constants import (
     CommonConstants,
@@ -243,6 +243,11 @@ class SensorEvaluator:
 
     # -- the evaluation --------------------------------------------------------
     def _process(self, x: FloatArray, f: FloatArray) -> Evaluation:
+        if not np.all(np.isfinite(f)):
+            bad = f[~np.isfinite(f)][0]
+            raise PredictorError(
+                f"predictor {self.predictor!r} forecast {bad!r}, not a finite number"
+            )
         c = self.constants
         proposed = isinstance(c, ProposedConstants)
         exponential = isinstance(c, ProposedConstants) and c.error_weights == "exponential"

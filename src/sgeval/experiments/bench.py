@@ -34,6 +34,7 @@ noisy-tv ...`` and ``sgeval bench vibration-grid ...``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import multiprocessing
 import os
 import sys
@@ -47,8 +48,13 @@ from typing import Any, ClassVar
 import numpy as np
 from tqdm.auto import tqdm
 
-from sgeval._validation import check_choice, check_finite_scalar, check_int, check_interval
-from sgeval._validation import check_probability
+from sgeval._validation import (
+    check_choice,
+    check_finite_scalar,
+    check_int,
+    check_interval,
+    check_probability,
+)
 from sgeval.errors import ConfigError, describe
 from sgeval.experiments.bench_loop import ALL_METHODS, UnitParams, run_unit, unit_seeds
 from sgeval.experiments.bench_stats import summarize_metrics
@@ -561,10 +567,8 @@ def run_benchmark(
     for unit in units:
         path = units_dir / f"{unit.unit_id}.npz"
         if path.exists():
-            try:
+            with contextlib.suppress(OSError, ValueError, KeyError):  # unreadable: run again
                 done[unit.unit_id] = _load_unit(path)
-            except (OSError, ValueError, KeyError):  # unreadable: run it again
-                pass
     pending = [u for u in units if u.unit_id not in done]
     n_skipped = len(units) - len(pending)
     bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
@@ -737,7 +741,7 @@ def bench_config_from_args(args: argparse.Namespace) -> BenchConfig:
 def _format_summary(summary: Mapping[str, Any]) -> str:
     from sgeval.experiments.bench_report import summary_markdown
 
-    (kind, table), = summary.items()
+    ((kind, table),) = summary.items()
     return summary_markdown(kind, table)
 
 

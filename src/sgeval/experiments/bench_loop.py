@@ -205,7 +205,10 @@ def run_unit(
     """
     seeds = unit_seeds(params.seed)
     space = env.observation_space
-    n_cells = int(space["cell"].n) if isinstance(space, spaces.Dict) else int(space.n)
+    cell_space = space["cell"] if isinstance(space, spaces.Dict) else space
+    if not isinstance(cell_space, spaces.Discrete):
+        raise ConfigError(f"env must observe a Discrete cell index, got {cell_space!r}")
+    n_cells = int(cell_space.n)
     agent = QLearningAgent(
         n_cells,
         int(env.action_space.n),

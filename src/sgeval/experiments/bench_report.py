@@ -147,10 +147,11 @@ def plot_actions_per_episode(result: BenchResult, path: Path, *, window: int = 1
 def _wall_table(result: BenchResult) -> str:
     rows = []
     for method in result.config.methods:
-        walls = [float(r.meta.get("wall_s", np.nan)) for r in result.results if r.method == method]
-        acts = sum(int(r.tables["trials"]["actions"].sum()) for r in result.results if r.method == method)
-        total = float(np.sum(walls))
-        rows.append([method, f"{total:.1f}", f"{acts:,}", f"{acts / total:,.0f}" if total else "n/a"])
+        mine = [r for r in result.results if r.method == method]
+        total = float(np.sum([float(r.meta.get("wall_s", np.nan)) for r in mine]))
+        acts = sum(int(r.tables["trials"]["actions"].sum()) for r in mine)
+        rate = f"{acts / total:,.0f}" if total > 0 else "n/a"
+        rows.append([method, f"{total:.1f}", f"{acts:,}", rate])
     return markdown_table(["method", "unit wall time, sum (s)", "actions", "actions/s"], rows)
 
 
@@ -175,6 +176,7 @@ def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Pa
         if isinstance(cfg, NoisyTVConfig)
         else "Vibration-grid benchmark (Table 9's grid)"
     )
+    weights = {m: cfg.weight_for(m) for m in cfg.methods}
     lines = [
         f"# {title}",
         "",
@@ -195,7 +197,7 @@ def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Pa
         "## Settings",
         "",
         *[f"- `{k}` = `{v}`" for k, v in cfg.to_dict().items()],
-        f"- weight per method: {({m: cfg.weight_for(m) for m in cfg.methods})}",
+        f"- weight per method: {weights}",
         "",
         "## Cost",
         "",

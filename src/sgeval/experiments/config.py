@@ -389,12 +389,14 @@ class Table9Config(ExperimentConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> Table9Config:
-        """The quick variant: 2 seeds, 200 trials, layout b from trial 101.
+        """The quick variant: 2 seeds, 100 trials, layout b from trial 51.
 
         Sized so that ``sgeval reproduce quick`` (both experiments) ends in a few minutes
-        on two cores; ``changes`` override its fields.
+        on two cores with the exact SVR: a unit costs at most 100 x 100 actions at about
+        5 ms each (measured), so the 6 units are at most about 5 CPU-minutes.
+        ``changes`` override its fields.
         """
-        base: dict[str, Any] = {"seeds": 2, "trials": 200, "switch_after": 100}
+        base: dict[str, Any] = {"seeds": 2, "trials": 100, "switch_after": 50}
         base.update(changes)
         return cls(**base)
 

@@ -296,7 +296,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
             f"(ddof = 1). The paper: 800 trials, switch after 400, 5 repetitions; floor "
             f"800 x 19 = 15,200, ceiling 80,000. This run's ceiling is {cfg.ceiling:,}.",
             "",
-            table9_markdown(result.summary["table9"], PAPER_RESULTS["table9"]),
+            table9_markdown(result.summary["table9"], PAPER_RESULTS["table9"], trials=cfg.trials),
             "",
             _phase_table(result),
             "",

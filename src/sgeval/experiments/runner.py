@@ -36,6 +36,7 @@ import multiprocessing
 import os
 import platform
 import subprocess
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -316,6 +317,21 @@ def summarize(config: AnyConfig, results: Sequence[UnitResult]) -> dict[str, Any
 
 
 # -- execution ------------------------------------------------------------------------------
+def _watch_parent(parent: int) -> None:
+    """Pool worker initializer: exit when the parent process dies.
+
+    A parent killed with SIGKILL cannot stop its workers, and a worker blocked on the
+    pool's queue would wait for ever; a daemon thread notices the re-parenting instead.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="sgeval-parent-watch", daemon=True).start()
+
+
 def _run_local(
     pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
 ) -> None:
@@ -326,13 +342,23 @@ def _run_local(
     # spawn, not fork: the parent may hold threads (tqdm, numba) that fork would copy
     # in a locked state.
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx)
+    pool = ProcessPoolExecutor(
+        max_workers=min(jobs, len(pending)),
+        mp_context=ctx,
+        initializer=_watch_parent,
+        initargs=(os.getpid(),),
+    )
     try:
         futures = [pool.submit(run_unit, unit) for unit in pending]
         for fut in as_completed(futures):
             on_done(fut.result())
     except BaseException:
+        # Interrupted (or a unit failed): stop the workers now rather than letting them
+        # finish their units; finished units are already on disk.
         pool.shutdown(wait=False, cancel_futures=True)
+        workers = getattr(pool, "_processes", None) or {}
+        for proc in list(workers.values()):
+            proc.terminate()
         raise
     pool.shutdown()
 
@@ -412,6 +438,12 @@ def run_experiment(
         address: Ray cluster address (``"auto"``, ``"ray://host:10001"``); None starts a
             local Ray instance with ``num_cpus=jobs``. Only with ``backend="ray"``.
         progress: show tqdm bars (over units, and over trials when ``jobs == 1`` locally).
+
+    With ``jobs > 1`` the local workers are started with the ``spawn`` method, so a
+    script that calls this function must do so under ``if __name__ == "__main__":``.
+    Workers exit by themselves if this process is killed. With Ray, every node must
+    have this version of sgeval installed; results travel back to this process, which
+    alone writes ``out_dir``.
 
     Returns:
         The :class:`ExperimentResult`; the same results for any ``jobs``, backend, order

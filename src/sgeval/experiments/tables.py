@@ -62,15 +62,27 @@ def table5_markdown(summary: Mapping[str, Any], paper: Mapping[str, Any] | None 
     return markdown_table(header, rows)
 
 
-def table9_markdown(summary: Mapping[str, Any], paper: Mapping[str, Any] | None = None) -> str:
+def table9_markdown(
+    summary: Mapping[str, Any],
+    paper: Mapping[str, Any] | None = None,
+    *,
+    trials: int | None = None,
+    paper_trials: int = 800,
+) -> str:
     """Table 9 side by side: total actions, mean +- std over seeds, this run and the paper.
 
     Args:
         summary: ``summary.json["table9"]``.
         paper: the paper's numbers in the same form (default ``PAPER_RESULTS["table9"]``).
+        trials: this run's trials per seed; when given, two more columns show the mean
+            actions per trial of this run and of the paper (``paper_trials`` trials), the
+            fair comparison for a run with fewer trials than the paper's 800.
+        paper_trials: the paper's trials per run (800).
     """
     paper = PAPER_RESULTS["table9"] if paper is None else paper
     header = ["method", "total actions (this run)", "total actions (paper)", "per seed"]
+    if trials is not None:
+        header += ["actions/trial (this run)", "actions/trial (paper)"]
     rows = []
     for method, s in summary.items():
         ref = paper.get(method)
@@ -81,7 +93,11 @@ def table9_markdown(summary: Mapping[str, Any], paper: Mapping[str, Any] | None 
             else f"{_num(ref['total_actions_mean'], 1)} ± {_num(ref['total_actions_std'], 1)}"
         )
         per_seed = ", ".join(f"{int(v):,}" for v in s["total_actions_per_seed"])
-        rows.append([method, ours, theirs, per_seed])
+        row = [method, ours, theirs, per_seed]
+        if trials is not None:
+            row.append(_num(s["total_actions_mean"] / trials, 1))
+            row.append("n/a" if ref is None else _num(ref["total_actions_mean"] / paper_trials, 1))
+        rows.append(row)
     return markdown_table(header, rows)
 
 

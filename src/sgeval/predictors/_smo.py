@@ -33,8 +33,17 @@ operations as libsvm, in the same order.
 
 :func:`warm_solve` (engine ``"fast"``) solves the same dual with the same
 stopping rule (maximal violating pair below ``tol``), warm-started from the
-previous forecast's multipliers, without shrinking, in double precision and
-with a vectorisable ``exp`` (:func:`exp_fast`, within 2 ulp of the C library's).
+previous forecast's multipliers, without shrinking, in double precision, with
+a vectorisable ``exp`` (relative error 3e-13; values below 1e-200 stored as 0,
+which keeps subnormal numbers out of the arithmetic) and with
+``f = K (alpha - alpha*)`` kept from one forecast to the next while the kernel
+is unchanged (fixed gamma).  With time features the kernel matrix is Toeplitz,
+so both engines evaluate ``n`` exponentials instead of ``n^2 / 2`` when gamma
+changes.  The exact engine also evaluates its float32 kernel with the
+vectorised :func:`exp_fast` (within 1 ulp of the C library's ``exp``) and
+falls back to ``math.exp`` for the few values whose float32 rounding the
+difference could change (:func:`_exp_row_f32`), so its kernel equals
+libsvm's bit for bit.
 
 State shared with :mod:`sgeval.predictors.svr` (one predictor's state is a few
 preallocated arrays, so the per-input loop never touches Python objects):
@@ -45,7 +54,8 @@ preallocated arrays, so the per-input loop never touches Python objects):
   targets, ``xsq`` (ms,) squared norms, ``D`` (ms, ms) squared distances, ``K``
   (ms, ms) kernel values, ``qdiag`` (ms,) the kernel diagonal in double,
   ``kvalid`` (ms,) int8: 1 where a kernel row is valid for ``fl[F_KGAMMA]``;
-  ``ap``, ``an`` (ms,): the fast engine's warm-start ``alpha`` and ``alpha*``.
+  ``ap``, ``an`` (ms,): the fast engine's warm-start ``alpha`` and ``alpha*``,
+  ``fv`` (ms,): its ``f = K (alpha - alpha*)`` (``ints[I_FV]`` entries valid).
   When ``max_samples`` pairs are held, a new pair shifts them all by one.
 """
 
@@ -64,11 +74,13 @@ __all__ = [
     "F_FORECAST",
     "F_KGAMMA",
     "I_CACHED",
+    "I_FV",
     "I_HLEN",
     "I_N",
     "I_NP",
     "dot_fma",
     "exp_fast",
+    "exp_fast_array",
     "forecast_exact",
     "forecast_fast",
     "libsvm_solve",
@@ -85,6 +97,7 @@ I_N = 0  # inputs seen since reset
 I_HLEN = 1  # valid entries of hist
 I_NP = 2  # training pairs held
 I_CACHED = 3  # 1 when fl[F_FORECAST] holds the forecast for the current state
+I_FV = 4  # fast engine: leading pairs whose f = K (alpha - alpha*) in fv is up to date
 
 F_KGAMMA = 0  # gamma for which the valid kernel rows were computed (NaN: none)
 F_FORECAST = 1  # cached forecast
@@ -94,13 +107,14 @@ LOWER = 0
 UPPER = 1
 FREE = 2
 SNAP = 1e-12  # fast engine: relative distance to a bound that counts as the bound
+_SHRINK_EVERY = 10  # fast engine: iterations between two shrinking passes
 
 
 # --------------------------------------------------------------------------- arithmetic
 
 
 @intrinsic
-def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+def _fma_intrinsic(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
     """``a * b + c`` with one rounding (LLVM's ``llvm.fma.f64``, exact on any CPU)."""
     if not all(isinstance(t, types.Float) for t in (a, b, c)):
         return None
@@ -120,7 +134,7 @@ def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
 
 
 @intrinsic
-def _bits_to_float(typingctx: Any, v: Any) -> Any:
+def _bits_to_float_intrinsic(typingctx: Any, v: Any) -> Any:
     """Reinterpret the bits of an int64 as a float64."""
     if not isinstance(v, types.Integer):
         return None
@@ -133,7 +147,39 @@ def _bits_to_float(typingctx: Any, v: Any) -> Any:
     return sig, codegen
 
 
-@njit(cache=True)
+@intrinsic
+def _float_to_bits_intrinsic(typingctx: Any, v: Any) -> Any:
+    """Reinterpret the bits of a float64 as an int64."""
+    if not isinstance(v, types.Float):
+        return None
+    sig = types.int64(v)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        val = context.cast(builder, args[0], signature.args[0], types.float64)
+        return builder.bitcast(val, ir.IntType(64))
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def _fma(a: float, b: float, c: float) -> float:
+    """``a * b + c`` with one rounding."""
+    return _fma_intrinsic(a, b, c)  # type: ignore[call-arg]
+
+
+@njit(cache=True, inline="always")
+def _bits_to_float(v: int) -> float:
+    """The float64 whose bits are the int64 ``v``."""
+    return _bits_to_float_intrinsic(v)  # type: ignore[call-arg]
+
+
+@njit(cache=True, inline="always")
+def _float_to_bits(v: float) -> int:
+    """The bits of the float64 ``v`` as an int64."""
+    return _float_to_bits_intrinsic(v)  # type: ignore[call-arg]
+
+
+@njit(cache=True, error_model="numpy")
 def dot_fma(a: Any, b: Any) -> float:
     """Dot product of two short vectors as OpenBLAS ``ddot`` forms it on x86-64.
 
@@ -144,44 +190,83 @@ def dot_fma(a: Any, b: Any) -> float:
     """
     s = 0.0
     for i in range(a.shape[0]):
-        s = _fma(a[i], b[i], s)  # type: ignore[call-arg]
+        s = _fma(a[i], b[i], s)
     return s
 
 
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01
 _LN2_LO = 1.90821492927058770002e-10
+_ROUND_SHIFT = 6755399441055744.0  # 1.5 * 2**52
+_ROUND_SHIFT_BITS = 0x4338000000000000  # its bit pattern
+
+
+@njit(cache=True, inline="always")
+def _exp_reduce(x: float) -> tuple[float, float]:
+    """``x = k ln2 + r`` with ``|r| <= ln2 / 2``; returns ``(r, 2^k)``.  ``x`` is clamped
+    to ``[-708, 708]``; ``k`` is rounded by adding 1.5 * 2^52, and ``2^k`` is built
+    from its bits, so no float-to-int conversion blocks vectorisation."""
+    x = -708.0 if x < -708.0 else x
+    x = 708.0 if x > 708.0 else x
+    shifted = x * _LOG2E + _ROUND_SHIFT
+    kf = shifted - _ROUND_SHIFT
+    r = _fma(-kf, _LN2_LO, _fma(-kf, _LN2_HI, x))
+    k = _float_to_bits(shifted) - _ROUND_SHIFT_BITS
+    return r, _bits_to_float((k + 1023) << 52)
 
 
 @njit(cache=True, inline="always")
 def exp_fast(x: float) -> float:
-    """``exp(x)`` without a library call, so loops of it vectorise (fast engine only).
+    """``exp(x)`` without a library call, so loops of it vectorise.
 
-    Range reduction ``x = k ln 2 + r`` (``|r| <= ln2 / 2``), a degree-13 Taylor
-    polynomial and ``2^k`` built from its bits; inputs are clamped to
-    ``[-708, 708]``.  Relative error about 2e-16.
+    Range reduction (:func:`_exp_reduce`) and a degree-13 Taylor polynomial in
+    Horner form with fused multiply-adds; relative error about 2e-16 (within
+    2 ulp of the C library) on ``[-708, 708]``.
     """
-    x = min(max(x, -708.0), 708.0)
-    kf = math.floor(x * _LOG2E + 0.5)
-    r = (x - kf * _LN2_HI) - kf * _LN2_LO
+    r, scale = _exp_reduce(x)
     p = 1.0 / 6227020800.0
-    p = p * r + 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
-    return p * _bits_to_float((np.int64(kf) + 1023) << 52)  # type: ignore[call-arg]
+    p = _fma(p, r, 1.0 / 479001600.0)
+    p = _fma(p, r, 1.0 / 39916800.0)
+    p = _fma(p, r, 1.0 / 3628800.0)
+    p = _fma(p, r, 1.0 / 362880.0)
+    p = _fma(p, r, 1.0 / 40320.0)
+    p = _fma(p, r, 1.0 / 5040.0)
+    p = _fma(p, r, 1.0 / 720.0)
+    p = _fma(p, r, 1.0 / 120.0)
+    p = _fma(p, r, 1.0 / 24.0)
+    p = _fma(p, r, 1.0 / 6.0)
+    p = _fma(p, r, 0.5)
+    p = _fma(p, r, 1.0)
+    p = _fma(p, r, 1.0)
+    return p * scale
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _exp_coarse(x: float) -> float:
+    """``exp(x)`` to a relative 3e-13 (degree-10 polynomial), for the fast engine."""
+    r, scale = _exp_reduce(x)
+    p = 1.0 / 3628800.0
+    p = _fma(p, r, 1.0 / 362880.0)
+    p = _fma(p, r, 1.0 / 40320.0)
+    p = _fma(p, r, 1.0 / 5040.0)
+    p = _fma(p, r, 1.0 / 720.0)
+    p = _fma(p, r, 1.0 / 120.0)
+    p = _fma(p, r, 1.0 / 24.0)
+    p = _fma(p, r, 1.0 / 6.0)
+    p = _fma(p, r, 0.5)
+    p = _fma(p, r, 1.0)
+    p = _fma(p, r, 1.0)
+    return p * scale
+
+
+@njit(cache=True, error_model="numpy")
+def exp_fast_array(x: Any, out: Any) -> None:
+    """``out[i] = exp_fast(x[i])`` (vectorised)."""
+    for i in range(x.shape[0]):
+        out[i] = exp_fast(x[i])
+
+
+@njit(cache=True, error_model="numpy")
 def _pairwise_block(a: Any, lo: int, n: int) -> float:
     """NumPy's pairwise-sum leaf (n <= 128): 8 interleaved partial sums."""
     if n < 8:
@@ -216,7 +301,7 @@ def _pairwise_block(a: Any, lo: int, n: int) -> float:
     return res
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def np_sum(a: Any, lo: int, n: int) -> float:
     """Sum of ``a[lo:lo+n]`` with NumPy's pairwise summation (bit for bit ``a.sum()``).
 
@@ -262,13 +347,13 @@ def np_sum(a: Any, lo: int, n: int) -> float:
     return vals[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def np_mean(a: Any, n: int) -> float:
     """``a[:n].mean()`` as NumPy computes it (``n >= 1``)."""
     return np_sum(a, 0, n) / n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def np_var(a: Any, n: int, tmp: Any) -> float:
     """``a[:n].var()`` as NumPy computes it; ``tmp`` is scratch of length >= n."""
     mean = np_sum(a, 0, n) / n
@@ -281,7 +366,7 @@ def np_var(a: Any, n: int, tmp: Any) -> float:
 # --------------------------------------------------------------------------- state
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def push_input(
     psi: float,
     hist: Any,
@@ -314,6 +399,7 @@ def push_input(
     if time_features or (n >= window and hlen >= window):
         npairs = ints[I_NP]
         if npairs == ms:
+            ints[I_FV] = 0  # the newcomer inherits a coefficient: f changes everywhere
             keep_p = ap[0]
             keep_n = an[0]
             for r in range(ms - 1):
@@ -361,9 +447,10 @@ def push_input(
     ints[I_CACHED] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scale_gamma(PX: Any, npairs: int, tmp: Any, tmp2: Any) -> float:
-    """scikit-learn's ``gamma="scale"``: ``1 / (d * X.var())``, or 1 if the variance is 0."""
+    """scikit-learn's ``gamma="scale"``: ``1 / (d * X.var())``, or 1 if the variance is 0
+    (or so small that the quotient overflows)."""
     d = PX.shape[1]
     m = 0
     for c in range(npairs):
@@ -372,58 +459,172 @@ def _scale_gamma(PX: Any, npairs: int, tmp: Any, tmp2: Any) -> float:
             m += 1
     var = np_var(tmp, m, tmp2)
     if var != 0.0:
-        return 1.0 / (d * var)
+        g = 1.0 / (d * var)
+        # a variance so small that 1 / (d var) overflows counts as zero (scikit-learn
+        # would fit with gamma = inf and fail on the non-finite coefficients)
+        if math.isfinite(g):
+            return g
     return 1.0
 
 
-@njit(cache=True)
-def _kernel_exact(fl: Any, D: Any, K: Any, qdiag: Any, kvalid: Any, n: int, gamma: float) -> None:
+_F32_MIN_NORMAL = 2.0**-126
+_F32_ZERO_BELOW = 2.0**-151  # below this the float32 rounding of exp is 0 beyond doubt
+_F32_MAX = 2.0**127
+_MID_MARGIN = 1024  # double ulps; exp_fast and the C library's exp are both within 4
+
+
+@njit(cache=True, error_model="numpy")
+def _exp_row_f32(row_d: Any, row_k: Any, m: int, gamma: float) -> None:
+    """``row_k[t] = float32(exp(-gamma row_d[t]))`` for ``t < m``, with the C library's
+    ``exp`` as libsvm uses it, but computed by :func:`exp_fast` in a vector loop.
+
+    The float32 rounding of a value that is not within ``_MID_MARGIN`` double ulps
+    of a float32 rounding midpoint does not change when the value moves by a few
+    ulps, so it equals the rounding of the C library's result.  The rare entries
+    near a midpoint (about 4e-6 of them), in float32's subnormal range or above
+    its range are recomputed with ``math.exp``.
+    """
+    nflag = 0
+    for t in range(m):
+        v = exp_fast(-gamma * row_d[t])
+        row_k[t] = np.float64(np.float32(v))
+        low = _float_to_bits(v) & 0x1FFFFFFF
+        near_mid = abs(low - 0x10000000) <= _MID_MARGIN
+        odd_range = ((v < _F32_MIN_NORMAL) & (v >= _F32_ZERO_BELOW)) | (v >= _F32_MAX)
+        nflag += near_mid | odd_range
+    if nflag == 0:
+        return
+    for t in range(m):
+        x = -gamma * row_d[t]
+        v = exp_fast(x)
+        low = _float_to_bits(v) & 0x1FFFFFFF
+        near_mid = abs(low - 0x10000000) <= _MID_MARGIN
+        odd_range = ((v < _F32_MIN_NORMAL) & (v >= _F32_ZERO_BELOW)) | (v >= _F32_MAX)
+        if near_mid | odd_range:
+            row_k[t] = np.float64(np.float32(math.exp(x)))
+
+
+@njit(cache=True, error_model="numpy")
+def _toeplitz(PX: Any, n: int, time_features: bool) -> bool:
+    """With time features the squared distances are exactly ``(s - t)^2`` (integers far
+    below 2^53), so the kernel matrix is Toeplitz: ``n`` exp evaluations suffice."""
+    return time_features and n > 0 and PX[n - 1, 0] < 2.0**25
+
+
+@njit(cache=True, error_model="numpy")
+def _fill_toeplitz(K: Any, e: Any, n: int) -> None:
+    for s in range(n):
+        row = K[s]
+        for t in range(s):
+            row[t] = e[s - t]
+        for t in range(s, n):
+            row[t] = e[t - s]
+
+
+@njit(cache=True, error_model="numpy")
+def _kernel_exact(
+    fl: Any,
+    PX: Any,
+    D: Any,
+    K: Any,
+    qdiag: Any,
+    kvalid: Any,
+    n: int,
+    gamma: float,
+    time_features: bool,
+    e: Any,
+) -> None:
     """Kernel rows for the exact engine: ``float32(exp(-gamma D))`` (libsvm's Qfloat),
-    stored as float64; the diagonal in double.  Only rows not valid for ``gamma``
-    are computed (one per input when gamma is fixed)."""
+    stored as float64, and the diagonal in double.  Only rows not valid for
+    ``gamma`` are computed (one per input when gamma is fixed); ``e`` (>= n,) is scratch."""
     if fl[F_KGAMMA] != gamma:  # also true for the initial NaN
-        for s in range(n):
-            kvalid[s] = 0
         fl[F_KGAMMA] = gamma
+        if _toeplitz(PX, n, time_features):
+            _exp_row_f32(D[0], e, n, gamma)  # D[0, k] = k^2 = D[s, s + k]
+            _fill_toeplitz(K, e, n)
+        else:
+            # lower triangle row by row, then mirrored (D is symmetric bit for bit)
+            for s in range(n):
+                _exp_row_f32(D[s], K[s], s + 1, gamma)
+            for s in range(n):
+                for t in range(s):
+                    K[t, s] = K[s, t]
+        for s in range(n):
+            qdiag[s] = math.exp(-gamma * D[s, s])
+            kvalid[s] = 1
+        return
     for s in range(n):
         if kvalid[s] == 1:
             continue
-        # Entries against still-invalid rows are filled when those are processed.
+        _exp_row_f32(D[s], K[s], n, gamma)
         for t in range(n):
-            if t == s or kvalid[t] == 1:
-                val = np.float64(np.float32(math.exp(-gamma * D[s, t])))
-                K[s, t] = val
-                K[t, s] = val
+            K[t, s] = K[s, t]
         qdiag[s] = math.exp(-gamma * D[s, s])
         kvalid[s] = 1
 
 
-@njit(cache=True)
-def _kernel_fast(fl: Any, D: Any, K: Any, qdiag: Any, kvalid: Any, n: int, gamma: float) -> None:
-    """Kernel rows for the fast engine (double, :func:`exp_fast`)."""
+_TINY = 1e-200  # fast engine: kernel values below this are stored as 0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _kval(x: float) -> float:
+    """Fast-engine kernel value ``exp(x)``, flushed to 0 below 1e-200: such entries carry
+    no information, and their products with small multipliers would be subnormal
+    numbers, whose arithmetic is about a hundred times slower."""
+    v = _exp_coarse(x)
+    return v if v > _TINY else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _kernel_fast(
+    ints: Any,
+    fl: Any,
+    PX: Any,
+    D: Any,
+    K: Any,
+    qdiag: Any,
+    kvalid: Any,
+    n: int,
+    gamma: float,
+    time_features: bool,
+    e: Any,
+) -> None:
+    """Kernel rows for the fast engine (double precision, :func:`_kval`)."""
     if fl[F_KGAMMA] != gamma:
         fl[F_KGAMMA] = gamma
-        for s in range(n):
-            row_d = D[s]
-            row_k = K[s]
+        ints[I_FV] = 0
+        if _toeplitz(PX, n, time_features):
+            row_d = D[0]
             for t in range(n):
-                row_k[t] = exp_fast(-gamma * row_d[t])
+                e[t] = _kval(-gamma * row_d[t])
+            _fill_toeplitz(K, e, n)
+        else:
+            for s in range(n):
+                row_d = D[s]
+                row_k = K[s]
+                for t in range(s + 1):
+                    row_k[t] = _kval(-gamma * row_d[t])
+            for s in range(n):
+                for t in range(s):
+                    K[t, s] = K[s, t]
+        for s in range(n):
             qdiag[s] = K[s, s]
             kvalid[s] = 1
         return
     for s in range(n):
         if kvalid[s] == 1:
             continue
+        row_d = D[s]
+        row_k = K[s]
         for t in range(n):
-            if t == s or kvalid[t] == 1:
-                val = exp_fast(-gamma * D[s, t])
-                K[s, t] = val
-                K[t, s] = val
+            row_k[t] = _kval(-gamma * row_d[t])
+        for t in range(n):
+            K[t, s] = row_k[t]
         qdiag[s] = K[s, s]
         kvalid[s] = 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _query(hist: Any, ints: Any, q: Any, time_features: bool) -> None:
     """The point at which the next input is forecast."""
     if time_features:
@@ -435,24 +636,31 @@ def _query(hist: Any, ints: Any, q: Any, time_features: bool) -> None:
             q[d] = hist[hlen - k + d]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _predict(
     q: Any, PX: Any, coef: Any, npairs: int, gamma: float, rho: float, diff: Any, fast: bool
 ) -> float:
-    """libsvm's decision value: sum over support vectors (training order) minus rho."""
+    """libsvm's decision value: sum over support vectors (training order) minus rho.
+    The fast engine's one-dimensional case runs as a branch-free vector loop."""
     total = 0.0
     d = PX.shape[1]
+    if fast and d == 1:
+        q0 = q[0]
+        for c in range(npairs):
+            dx = q0 - PX[c, 0]
+            total += coef[c] * _exp_coarse(-gamma * (dx * dx))
+        return total - rho
     for c in range(npairs):
         a = coef[c]
         if math.fabs(a) > 0.0:
             for j in range(d):
                 diff[j] = q[j] - PX[c, j]
             arg = -gamma * dot_fma(diff, diff)
-            total += a * (exp_fast(arg) if fast else math.exp(arg))
+            total += a * (_exp_coarse(arg) if fast else math.exp(arg))
     return total - rho
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fallback(hist: Any, ints: Any) -> float:
     """Ambiguity A9: the mean of the inputs so far (NumPy's summation), 0 before any."""
     if ints[I_N] == 0:
@@ -463,7 +671,7 @@ def _fallback(hist: Any, ints: Any) -> float:
 # --------------------------------------------------------------------------- libsvm SMO
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _status(a: float, C: float) -> int:
     if a >= C:
         return UPPER
@@ -472,24 +680,31 @@ def _status(a: float, C: float) -> int:
     return FREE
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tuple[int, int]:
-    """libsvm's ``select_working_set`` while no variable was swapped: variable ``c``
-    (``c < n``, y = +1) and ``n + c`` (y = -1) both belong to pair ``c``."""
+    """libsvm's ``select_working_set`` (WSS 2) while no variable was swapped:
+    variables ``c`` (y = +1) and ``n + c`` (y = -1) both belong to pair ``c``.
+    The same comparisons in the same order; the halves are scanned through views."""
     ell = 2 * n
+    g_pos = G[:n]
+    g_neg = G[n:ell]
+    s_pos = st[:n]
+    s_neg = st[n:ell]
+    q_pos = QD[:n]
+    q_neg = QD[n:ell]
     gmax = -np.inf
     gmax2 = -np.inf
     gmax_idx = -1
     gmin_idx = -1
     obj_diff_min = np.inf
     for t in range(n):
-        if st[t] != UPPER and -G[t] >= gmax:
-            gmax = -G[t]
+        if s_pos[t] != UPPER and -g_pos[t] >= gmax:
+            gmax = -g_pos[t]
             gmax_idx = t
-    for t in range(n, ell):
-        if st[t] != LOWER and G[t] >= gmax:
-            gmax = G[t]
-            gmax_idx = t
+    for t in range(n):
+        if s_neg[t] != LOWER and g_neg[t] >= gmax:
+            gmax = g_neg[t]
+            gmax_idx = t + n
     if gmax_idx == -1:
         return -1, -1
     i = gmax_idx
@@ -498,13 +713,13 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
     row = K[ci]
     # quad_coef = QD_i + QD_j - 2 y_i Q_ij = QD_i + QD_j - 2 K_ij in both halves (exact signs)
     for j in range(n):
-        if st[j] != LOWER:
-            g = G[j]
+        if s_pos[j] != LOWER:
+            g = g_pos[j]
             grad_diff = gmax + g
             if g >= gmax2:
                 gmax2 = g
             if grad_diff > 0.0:
-                quad = qdi + QD[j] - 2.0 * row[j]
+                quad = qdi + q_pos[j] - 2.0 * row[j]
                 if quad > 0.0:
                     obj = -(grad_diff * grad_diff) / quad
                 else:
@@ -512,27 +727,27 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
                 if obj <= obj_diff_min:
                     gmin_idx = j
                     obj_diff_min = obj
-    for j in range(n, ell):
-        if st[j] != UPPER:
-            g = G[j]
+    for j in range(n):
+        if s_neg[j] != UPPER:
+            g = g_neg[j]
             grad_diff = gmax - g
             if -g >= gmax2:
                 gmax2 = -g
             if grad_diff > 0.0:
-                quad = qdi + QD[j] - 2.0 * row[j - n]
+                quad = qdi + q_neg[j] - 2.0 * row[j]
                 if quad > 0.0:
                     obj = -(grad_diff * grad_diff) / quad
                 else:
                     obj = -(grad_diff * grad_diff) / TAU
                 if obj <= obj_diff_min:
-                    gmin_idx = j
+                    gmin_idx = j + n
                     obj_diff_min = obj
     if gmax + gmax2 < tol or gmin_idx == -1:
         return -1, -1
     return gmax_idx, gmin_idx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _select_general(
     active_size: int, y: Any, G: Any, st: Any, idx: Any, QD: Any, K: Any, tol: float
 ) -> tuple[int, int]:
@@ -589,14 +804,14 @@ def _select_general(
     return gmax_idx, gmin_idx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _swap(a: Any, i: int, j: int) -> None:
     tmp = a[i]
     a[i] = a[j]
     a[j] = tmp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _reconstruct(
     active_size: int,
     ell: int,
@@ -635,7 +850,7 @@ def _reconstruct(
                     G[j] += alpha_i * (yi * float(y[j]) * K[ii, idx[j]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _be_shrunk(i: int, gmax1: float, gmax2: float, y: Any, G: Any, st: Any) -> bool:
     if st[i] == UPPER:
         if y[i] == 1:
@@ -648,7 +863,7 @@ def _be_shrunk(i: int, gmax1: float, gmax2: float, y: Any, G: Any, st: Any) -> b
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gbar_event(
     pos: int, entering: bool, ell: int, y: Any, idx: Any, K: Any, C: float, Gbar: Any
 ) -> None:
@@ -664,7 +879,7 @@ def _gbar_event(
             Gbar[k] -= float(y[k]) * (sc * K[ii, idx[k]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def libsvm_solve(
     n: int,
     Py: Any,
@@ -846,10 +1061,12 @@ def libsvm_solve(
         if direct:
             row_i = K[ii]
             row_j = K[jj]
+            g_pos = G[:n]  # views: zero-based loops vectorise, offset ones do not
+            g_neg = G[n:ell]
             for e in range(n):
                 term = row_i[e] * sdai + row_j[e] * sdaj
-                G[e] += term
-                G[e + n] += -term
+                g_pos[e] += term
+                g_neg[e] += -term
         else:
             for k in range(active_size):
                 kk = idx[k]
@@ -884,7 +1101,7 @@ def libsvm_solve(
     return rho, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rho(active_size: int, y: Any, G: Any, st: Any) -> float:
     """libsvm's ``calculate_rho``: mean of ``y_i G_i`` over free variables, else the midpoint."""
     nr_free = 0
@@ -914,7 +1131,7 @@ def _rho(active_size: int, y: Any, G: Any, st: Any) -> float:
 # --------------------------------------------------------------------------- exact engine
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forecast_exact(
     hist: Any,
     ints: Any,
@@ -940,7 +1157,7 @@ def forecast_exact(
 ) -> float:
     """Forecast of the next input by a cold libsvm solve on the current pairs.
 
-    ``gamma <= 0`` selects scikit-learn's ``"scale"`` rule.  Scratch: ``wf`` (6, 2ms)
+    ``gamma <= 0`` selects scikit-learn's ``"scale"`` rule.  Scratch: ``wf`` (8, 2ms)
     float64, ``wi`` (3, 2ms) int64, ``wb`` (2, 2ms) int8, ``wv`` (2, ms*d) float64.
     """
     if ints[I_CACHED] == 1:
@@ -951,7 +1168,7 @@ def forecast_exact(
     else:
         d = PX.shape[1]
         g = gamma if gamma > 0.0 else _scale_gamma(PX, npairs, wv[0], wv[1])
-        _kernel_exact(fl, D, K, qdiag, kvalid, npairs, g)
+        _kernel_exact(fl, PX, D, K, qdiag, kvalid, npairs, g, time_features, wv[1])
         coef = wf[5]
         rho, _ = libsvm_solve(
             npairs,
@@ -983,7 +1200,7 @@ def forecast_exact(
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_exact(
     psis: Any,
     out: Any,
@@ -1046,7 +1263,51 @@ def run_exact(
 # --------------------------------------------------------------------------- fast engine
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _warm_shrink(
+    n: int,
+    act: Any,
+    na: int,
+    Py: Any,
+    ap: Any,
+    an: Any,
+    fvec: Any,
+    C: float,
+    epsilon: float,
+) -> int:
+    """libsvm's shrinking rule at pair level: drop from ``act[:na]`` the pairs whose two
+    variables are both at a bound and satisfy their optimality condition with room
+    to spare (``be_shrunk``); returns the new active count."""
+    gmax1 = -np.inf  # max -y G over I_up
+    gmax2 = -np.inf  # max  y G over I_low
+    for k in range(na):
+        c = act[k]
+        gp = epsilon - Py[c] + fvec[c]
+        gn = epsilon + Py[c] - fvec[c]
+        if ap[c] < C:
+            gmax1 = max(gmax1, -gp)
+        if ap[c] > 0.0:
+            gmax2 = max(gmax2, gp)
+        if an[c] > 0.0:
+            gmax1 = max(gmax1, gn)
+        if an[c] < C:
+            gmax2 = max(gmax2, -gn)
+    keep = 0
+    for k in range(na):
+        c = act[k]
+        gp = epsilon - Py[c] + fvec[c]
+        gn = epsilon + Py[c] - fvec[c]
+        a = ap[c]
+        b = an[c]
+        shrink_p = (-gp > gmax1) if a >= C else ((gp > gmax2) if a <= 0.0 else False)
+        shrink_n = (-gn > gmax2) if b >= C else ((gn > gmax1) if b <= 0.0 else False)
+        if not (shrink_p and shrink_n):
+            act[keep] = c
+            keep += 1
+    return keep
+
+
+@njit(cache=True, error_model="numpy")
 def warm_solve(
     n: int,
     Py: Any,
@@ -1060,15 +1321,23 @@ def warm_solve(
     max_iter: int,
     fvec: Any,
     beta: Any,
+    nvalid: int,
+    act: Any,
 ) -> tuple[float, int]:
     """WSS-2 SMO on the epsilon-SVR dual, started from the multipliers in ``ap``/``an``.
 
     The ``2l`` variables are ``alpha_c`` (y = +1) and ``alpha*_c`` (y = -1) of the
     pairs in training order; their gradients are ``epsilon - y_c + f_c`` and
-    ``epsilon + y_c - f_c`` with ``f = K (alpha - alpha*)``, recomputed from the
-    multipliers at the start and kept in ``fvec``.  No shrinking (l is small),
-    double-precision kernel.  Afterwards, multipliers within a relative 1e-12 of
-    a bound are put on it, so that round-off does not make spurious free
+    ``epsilon + y_c - f_c`` with ``f = K (alpha - alpha*)``, kept in ``fvec`` across
+    forecasts: entries ``>= nvalid`` (pairs that entered since, with zero multipliers)
+    are computed here, and all of them when ``nvalid == 0`` (kernel or coefficients
+    changed).  Working sets are searched among the active pairs ``act`` (int64
+    scratch, >= l): every ``_SHRINK_EVERY`` iterations libsvm's shrinking rule
+    drops pairs that sit at bounds with their optimality conditions amply met;
+    ``f`` is still updated for every pair, and once the active pairs are optimal
+    the whole set is checked (and searched, without further shrinking, if it is
+    not).  Double-precision kernel.  Afterwards, multipliers within a relative 1e-12
+    of a bound are put on it, so that round-off does not make spurious free
     variables for the intercept rule.
 
     Returns:
@@ -1077,66 +1346,92 @@ def warm_solve(
     """
     for c in range(n):
         beta[c] = ap[c] - an[c]
-        fvec[c] = 0.0
-    for e in range(n):
-        b = beta[e]
-        if b != 0.0:
-            row = K[e]
-            for c in range(n):
-                fvec[c] += row[c] * b
+    if nvalid == 0:
+        for c in range(n):
+            fvec[c] = 0.0
+        for e in range(n):
+            b = beta[e]
+            if b != 0.0:
+                row = K[e]
+                for c in range(n):
+                    fvec[c] += row[c] * b
+    else:
+        # pairs that entered since: alpha = alpha* = 0, so only their own f is new
+        for c in range(nvalid, n):
+            row = K[c]
+            v = 0.0
+            for e in range(n):
+                v += row[e] * beta[e]
+            fvec[c] = v
+    for c in range(n):
+        act[c] = c
+    na = n
+    may_shrink = True
+    counter = 1  # shrink before the first iteration: the warm start is nearly optimal
     it = 0
     while max_iter == -1 or it < max_iter:
+        if may_shrink:
+            counter -= 1
+            if counter == 0:
+                counter = _SHRINK_EVERY
+                na = _warm_shrink(n, act, na, Py, ap, an, fvec, C, epsilon)
+        # WSS 2 over the variables of the active pairs (both variables of a pair in turn)
         gmax = -np.inf
-        gmax2 = -np.inf
         i = -1
-        for c in range(n):
-            # alpha_c: y = +1, G = eps - y_c + f_c; in I_up unless at C
-            if ap[c] < C:
-                v = -(epsilon - Py[c] + fvec[c])
-                if v >= gmax:
-                    gmax = v
-                    i = c
-        for c in range(n):
-            # alpha*_c: y = -1, G = eps + y_c - f_c; in I_up unless at 0
-            if an[c] > 0.0:
-                v = epsilon + Py[c] - fvec[c]
-                if v >= gmax:
-                    gmax = v
-                    i = c + n
-        if i == -1:
-            break
-        ci = i if i < n else i - n
-        qdi = qdiag[ci]
-        row = K[ci]
+        for k in range(na):
+            c = act[k]
+            fc = fvec[c]
+            gp = epsilon - Py[c] + fc  # G of alpha_c (y = +1): in I_up unless at C
+            gn = epsilon + Py[c] - fc  # G of alpha*_c (y = -1): in I_up unless at 0
+            if ap[c] < C and -gp >= gmax:
+                gmax = -gp
+                i = c
+            if an[c] > 0.0 and gn >= gmax:
+                gmax = gn
+                i = c + n
         j = -1
-        obj_min = np.inf
-        for c in range(n):
-            if ap[c] > 0.0:  # alpha_c in I_low
-                g = epsilon - Py[c] + fvec[c]
-                if g >= gmax2:
-                    gmax2 = g
-                gd = gmax + g
-                if gd > 0.0:
-                    quad = qdi + qdiag[c] - 2.0 * row[c]
-                    obj = -(gd * gd) / (quad if quad > 0.0 else TAU)
-                    if obj <= obj_min:
-                        j = c
-                        obj_min = obj
-        for c in range(n):
-            if an[c] < C:  # alpha*_c in I_low
-                g = epsilon + Py[c] - fvec[c]
-                if -g >= gmax2:
-                    gmax2 = -g
-                gd = gmax - g
-                if gd > 0.0:
-                    quad = qdi + qdiag[c] - 2.0 * row[c]
-                    obj = -(gd * gd) / (quad if quad > 0.0 else TAU)
-                    if obj <= obj_min:
-                        j = c + n
-                        obj_min = obj
-        if gmax + gmax2 < tol or j == -1:
-            break
+        gmax2 = -np.inf
+        if i != -1:
+            ci = i if i < n else i - n
+            qdi = qdiag[ci]
+            row = K[ci]
+            obj_min = np.inf
+            for k in range(na):
+                c = act[k]
+                fc = fvec[c]
+                quad = qdi + qdiag[c] - 2.0 * row[c]
+                den = quad if quad > 0.0 else TAU
+                if ap[c] > 0.0:  # alpha_c in I_low
+                    g = epsilon - Py[c] + fc
+                    if g >= gmax2:
+                        gmax2 = g
+                    gd = gmax + g
+                    if gd > 0.0:
+                        obj = -(gd * gd) / den
+                        if obj <= obj_min:
+                            j = c
+                            obj_min = obj
+                if an[c] < C:  # alpha*_c in I_low
+                    g = epsilon + Py[c] - fc
+                    if -g >= gmax2:
+                        gmax2 = -g
+                    gd = gmax - g
+                    if gd > 0.0:
+                        obj = -(gd * gd) / den
+                        if obj <= obj_min:
+                            j = c + n
+                            obj_min = obj
+        if i == -1 or gmax + gmax2 < tol or j == -1:
+            if na == n:
+                break
+            # the active pairs are optimal: check them all, and go on without shrinking
+            for c in range(n):
+                act[c] = c
+            na = n
+            may_shrink = False
+            continue
         it += 1
+        ci = i if i < n else i - n
         cj = j if j < n else j - n
         yi = 1.0 if i < n else -1.0
         yj = 1.0 if j < n else -1.0
@@ -1204,7 +1499,13 @@ def warm_solve(
     # put near-bound multipliers on the bound
     lo = SNAP * C
     hi = C - SNAP * C
-    for c in range(n):
+    near = 0
+    for c in range(n):  # branch-free test first: snapping is rare
+        a = ap[c]
+        b = an[c]
+        near += ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
+        near += ((b > 0.0) & (b <= lo)) | ((b >= hi) & (b < C))
+    for c in range(n if near > 0 else 0):
         for sign in (1.0, -1.0):
             a = ap[c] if sign > 0.0 else an[c]
             b = a
@@ -1253,7 +1554,7 @@ def warm_solve(
     return (ub + lb) / 2, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forecast_fast(
     hist: Any,
     ints: Any,
@@ -1266,7 +1567,9 @@ def forecast_fast(
     kvalid: Any,
     ap: Any,
     an: Any,
+    fv: Any,
     wf: Any,
+    wi: Any,
     wv: Any,
     time_features: bool,
     min_samples: int,
@@ -1286,9 +1589,12 @@ def forecast_fast(
     else:
         d = PX.shape[1]
         g = gamma if gamma > 0.0 else _scale_gamma(PX, npairs, wv[0], wv[1])
-        _kernel_fast(fl, D, K, qdiag, kvalid, npairs, g)
+        _kernel_fast(ints, fl, PX, D, K, qdiag, kvalid, npairs, g, time_features, wv[1])
         beta = wf[5]
-        rho, _ = warm_solve(npairs, Py, K, qdiag, ap, an, C, epsilon, tol, max_iter, wf[0], beta)
+        rho, _ = warm_solve(
+            npairs, Py, K, qdiag, ap, an, C, epsilon, tol, max_iter, fv, beta, ints[I_FV], wi[0]
+        )
+        ints[I_FV] = npairs
         q = wv[0][:d]
         _query(hist, ints, q, time_features)
         f = _predict(q, PX, beta, npairs, g, rho, wv[1][:d], True)
@@ -1297,7 +1603,7 @@ def forecast_fast(
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_fast(
     psis: Any,
     out: Any,
@@ -1313,7 +1619,9 @@ def run_fast(
     kvalid: Any,
     ap: Any,
     an: Any,
+    fv: Any,
     wf: Any,
+    wi: Any,
     wv: Any,
     time_features: bool,
     window: int,
@@ -1338,7 +1646,9 @@ def run_fast(
             kvalid,
             ap,
             an,
+            fv,
             wf,
+            wi,
             wv,
             time_features,
             min_samples,

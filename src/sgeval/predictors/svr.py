@@ -12,7 +12,9 @@ last :meth:`~SVRPredictor.reset` and ``n = len(h)``.
 * Otherwise an epsilon-SVR with an RBF kernel (A8: ``C=1``, ``epsilon=0.1``,
   ``gamma="scale"``, ``tol=1e-3``, shrinking on) is fitted to the pairs and
   evaluated at the query.  ``gamma="scale"`` is scikit-learn's rule
-  ``1 / (d * X.var())`` (1 when the variance is 0).
+  ``1 / (d * X.var())`` (1 when the variance is 0, and here also when it is so
+  small, below about 1e-308 / d, that the quotient overflows: scikit-learn itself
+  would then fit with an infinite gamma and fail).
 
 Engines:
 
@@ -21,8 +23,13 @@ Engines:
   reproduces the reference to floating-point noise (verified to ``1e-9``; in
   practice the forecasts are usually identical bit for bit).
 * ``"fast"``: the same dual problem warm-started from the previous forecast's
-  multipliers, stopped by the same rule (maximal KKT violation below ``tol``).
-  It agrees with ``"exact"`` to the solver's tolerance, not bit for bit.
+  multipliers (a new pair enters with ``alpha = alpha* = 0``; when the oldest
+  pair leaves a full window the newcomer takes over its coefficient, which keeps
+  ``sum(alpha - alpha*) = 0``), stopped by the same rule (maximal KKT violation
+  below ``tol``), with the kernel in double precision and a vectorised ``exp``.
+  It agrees with ``"exact"`` to the solver's tolerance, not bit for bit: on the
+  benchmark streams (amplitudes 0.5 to 9.5) the forecasts differ by about 1e-4
+  (median), 7e-3 (99th percentile) and at most 0.04.
 
 For the numba engines :meth:`SVRPredictor.predict_sequence` runs a whole action
 in one compiled call.
@@ -137,7 +144,8 @@ class SVRPredictor:
         self._kvalid = np.zeros(ms, dtype=np.int8)
         self._ap = np.zeros(ms, dtype=np.float64)
         self._an = np.zeros(ms, dtype=np.float64)
-        self._wf = np.zeros((6, 2 * ms), dtype=np.float64)
+        self._fv = np.zeros(ms, dtype=np.float64)  # fast engine: K (alpha - alpha*)
+        self._wf = np.zeros((8, 2 * ms), dtype=np.float64)
         self._wi = np.zeros((3, 2 * ms), dtype=np.int64)
         self._wb = np.zeros((2, 2 * ms), dtype=np.int8)
         self._wv = np.zeros((2, ms * d), dtype=np.float64)
@@ -204,7 +212,9 @@ class SVRPredictor:
                 self._kvalid,
                 self._ap,
                 self._an,
+                self._fv,
                 self._wf,
+                self._wi,
                 self._wv,
                 self.features == "time",
                 self.min_samples,
@@ -300,7 +310,9 @@ class SVRPredictor:
                 self._kvalid,
                 self._ap,
                 self._an,
+                self._fv,
                 self._wf,
+                self._wi,
                 self._wv,
                 self.features == "time",
                 self.window,
@@ -387,7 +399,7 @@ class SVRPredictor:
                 kernel="rbf",
                 C=self.C,
                 epsilon=self.epsilon,
-                gamma=self.gamma,
+                gamma=self._sklearn_gamma(X),
                 tol=self.tol,
                 shrinking=True,
             )
@@ -396,6 +408,16 @@ class SVRPredictor:
         self._fl[_smo.F_FORECAST] = f
         self._ints[_smo.I_CACHED] = 1
         return f
+
+    def _sklearn_gamma(self, X: NDArray[np.float64]) -> str | float:
+        """``gamma`` for :class:`sklearn.svm.SVR`: ``"scale"`` (its own rule) unless
+        ``1 / (d * X.var())`` overflows, where the protocol uses 1 as for zero variance."""
+        if not isinstance(self.gamma, str):
+            return self.gamma
+        var = float(X.var())
+        with np.errstate(over="ignore", divide="ignore"):
+            g = 1.0 / (X.shape[1] * var) if var != 0.0 else 1.0
+        return "scale" if math.isfinite(g) else 1.0
 
     # ------------------------------------------------------------------ persistence
 
@@ -419,7 +441,10 @@ class SVRPredictor:
             a dict of plain values and arrays: ``config``, ``n_inputs``, ``history``
             (the last inputs kept, oldest first), ``cached_forecast`` (the forecast
             already made for the current state, or None) and, for ``engine="fast"``,
-            ``alpha``/``alpha_star`` (warm-start multipliers of the pairs, oldest first).
+            ``alpha``/``alpha_star`` (warm-start multipliers of the pairs, oldest first),
+            ``f`` (their kernel expansion ``K (alpha - alpha*)``, kept across forecasts)
+            ``f_valid`` (how many leading entries of ``f`` are up to date) and
+            ``kernel_gamma`` (the gamma of the kernel values held, or None).
         """
         cached = float(self._fl[_smo.F_FORECAST]) if self._ints[_smo.I_CACHED] == 1 else None
         state: dict[str, Any] = {
@@ -432,6 +457,10 @@ class SVRPredictor:
             npairs = int(self._ints[_smo.I_NP])
             state["alpha"] = self._ap[:npairs].copy()
             state["alpha_star"] = self._an[:npairs].copy()
+            state["f"] = self._fv[:npairs].copy()
+            state["f_valid"] = int(self._ints[_smo.I_FV])
+            kg = float(self._fl[_smo.F_KGAMMA])
+            state["kernel_gamma"] = None if math.isnan(kg) else kg
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -462,35 +491,69 @@ class SVRPredictor:
         cached = state["cached_forecast"]
         if cached is not None:
             cached = check_finite_scalar("state['cached_forecast']", cached)
+        kept_pairs = self.n_pairs_for(n)
+        warm = self._check_warm_state(state, kept_pairs) if self.engine == "fast" else None
         self._alloc()
         if self.engine == "sklearn":
             self._hist[: hist.shape[0]] = hist
             self._ints[_smo.I_HLEN] = hist.shape[0]
             self._ints[_smo.I_N] = n
         else:
-            # Replay the kept inputs: pairs, squared distances and ring are
-            # deterministic functions of them, computed entry by entry as before.
-            first = n - hist.shape[0]
-            self._ints[_smo.I_N] = first
-            kept_pairs = self.n_pairs_for(n)
+            # Replay the kept inputs: pairs and squared distances are deterministic
+            # functions of them, computed entry by entry as before.
+            self._ints[_smo.I_N] = n - hist.shape[0]
             for value in hist:
                 self._push_compiled(float(value))
-            if self.engine == "fast":
-                for key in ("alpha", "alpha_star"):
-                    if key not in state:
-                        raise InputError(f"state is missing the key {key!r}")
-                ap = as_finite_array("state['alpha']", state["alpha"], ndim=1)
-                an = as_finite_array("state['alpha_star']", state["alpha_star"], ndim=1)
-                if ap.shape[0] != kept_pairs or an.shape[0] != kept_pairs:
-                    raise InputError(
-                        f"state['alpha'] and state['alpha_star'] must have {kept_pairs} "
-                        f"entries, got {ap.shape[0]} and {an.shape[0]}"
-                    )
-                self._ap[:kept_pairs] = ap
-                self._an[:kept_pairs] = an
+        if warm is not None:
+            ap, an, fv, f_valid, kernel_gamma = warm
+            self._ap[:kept_pairs] = ap
+            self._an[:kept_pairs] = an
+            self._fv[:kept_pairs] = fv
+            if kernel_gamma is not None:
+                # kernel values are a deterministic function of (D, gamma): recomputing
+                # them gives the values held before, and keeps f valid
+                _smo._kernel_fast(
+                    self._ints,
+                    self._fl,
+                    self._PX,
+                    self._D,
+                    self._K,
+                    self._qdiag,
+                    self._kvalid,
+                    kept_pairs,
+                    kernel_gamma,
+                    self.features == "time",
+                    self._wv[1],
+                )
+            self._ints[_smo.I_FV] = f_valid
         if cached is not None:
             self._fl[_smo.F_FORECAST] = cached
             self._ints[_smo.I_CACHED] = 1
+
+    def _check_warm_state(
+        self, state: dict[str, Any], kept_pairs: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, float | None]:
+        for key in ("alpha", "alpha_star", "f", "f_valid", "kernel_gamma"):
+            if key not in state:
+                raise InputError(f"state is missing the key {key!r}")
+        ap = as_finite_array("state['alpha']", state["alpha"], ndim=1)
+        an = as_finite_array("state['alpha_star']", state["alpha_star"], ndim=1)
+        fv = as_finite_array("state['f']", state["f"], ndim=1)
+        shapes = (ap.shape[0], an.shape[0], fv.shape[0])
+        if shapes != (kept_pairs,) * 3:
+            raise InputError(
+                f"state['alpha'], ['alpha_star'] and ['f'] must have {kept_pairs} "
+                f"entries, got {shapes}"
+            )
+        if np.any((ap < 0) | (ap > self.C) | (an < 0) | (an > self.C)):
+            raise InputError(f"state['alpha'] and ['alpha_star'] must lie in [0, C={self.C}]")
+        f_valid = check_int("state['f_valid']", state["f_valid"], minimum=0)
+        if f_valid > kept_pairs:
+            raise InputError(f"state['f_valid'] must be <= {kept_pairs}, got {f_valid!r}")
+        kernel_gamma = state["kernel_gamma"]
+        if kernel_gamma is not None:
+            kernel_gamma = check_positive("state['kernel_gamma']", kernel_gamma)
+        return ap, an, fv, f_valid, kernel_gamma
 
     def n_pairs_for(self, n: int) -> int:
         """Number of training pairs after ``n`` inputs."""

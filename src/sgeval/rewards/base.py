@@ -35,7 +35,7 @@ def _as_array(name: str, value: Any) -> NDArray[Any]:
     return arr
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # eq=False: arrays have no single truth value
 class TransitionBatch:
     """A batch of transitions with leading shape ``(n_steps, n_envs)``.
 

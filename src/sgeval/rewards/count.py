@@ -34,6 +34,16 @@ class CountReward(IntrinsicReward):
 
     Component: ``"count"``, the count ``n + 1`` used for each transition.
 
+    Example:
+        >>> m = CountReward()
+        >>> m.reset(0)
+        >>> b = TransitionBatch.from_single(0, 1, 3)  # obs 0, action 1, next obs 3
+        >>> float(m.compute(b)[0, 0])
+        1.0
+        >>> m.update(b)
+        >>> round(float(m.compute(b)[0, 0]), 4)
+        0.7071
+
     Args:
         key: maps one observation to a hashable table key (default
             :func:`default_key`).

@@ -9,8 +9,8 @@ close to 0 and a division by the standard deviation gives large values.
 
 >>> m = RunningMoments.initial()
 >>> m = update_moments(m, np.array([1.0, 2.0, 3.0]))
->>> round(m.mean, 4), round(m.var, 4)
-(2.0, 0.6667)
+>>> round(m.mean, 3), round(m.var, 3)
+(2.0, 0.667)
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
     """Adds ``weight * module.compute(transition)`` to every reward of a ``gymnasium.Env``.
 
     Each step builds a one-transition batch (``obs``, ``action``, ``next_obs``, the
-    step's ``info``, and ``sensors = info[sensor_key]`` when present), computes the
+    step's ``info``, and ``sensors = info[sensor_key]`` when present and 1-D), computes the
     intrinsic reward, and every ``update_every`` steps calls ``module.update`` on the
     transitions gathered since the last update. The returned reward is
     ``extrinsic + weight * intrinsic``, where ``intrinsic`` already carries the
@@ -111,6 +111,8 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
             raise LifecycleError("step() called before reset(); call reset() first")
         next_obs, reward, terminated, truncated, info = self.env.step(action)
         sensors = info.get(self.sensor_key)
+        if sensors is not None and np.ndim(sensors) != 1:
+            sensors = None  # not one sensor's inputs; modules may still read the info
         batch = TransitionBatch.from_single(
             self._obs,
             np.array(action, copy=True),
