@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         "--actions", type=int, default=300, help="actions (100 inputs each) per cell"
     )
     parser.add_argument("--engines", nargs="+", default=["exact", "fast"])
-    parser.add_argument("--repeats", type=int, default=3, help="best of this many timings")
+    parser.add_argument("--repeats", type=int, default=5, help="best of N interleaved timings")
     args = parser.parse_args(argv)
     actions = streams(args.actions)
     n_inputs = 100 * len(actions)
@@ -86,8 +86,13 @@ def main(argv: list[str] | None = None) -> int:
         time_predictor(engine, actions[:3])  # compile before timing
         time_evaluator("proposed", engine, actions[:3])
         for method in METHODS:
-            t_pred = min(time_predictor(engine, actions) for _ in range(args.repeats))
-            t_eval = min(time_evaluator(method, engine, actions) for _ in range(args.repeats))
+            # Interleaved, so a burst of load on the machine hits both sides alike.
+            pairs = [
+                (time_predictor(engine, actions), time_evaluator(method, engine, actions))
+                for _ in range(args.repeats)
+            ]
+            t_pred = min(p for p, _ in pairs)
+            t_eval = min(e for _, e in pairs)
             ratio = t_pred / t_eval
             worst = min(worst, ratio)
             gap = max_observe_gap(method, engine, actions[:6])

@@ -258,3 +258,30 @@ def test_float32_kernel_row_near_midpoints() -> None:
     _smo._exp_row_f32(d, row, d.size, 1.0)
     ref = np.array([np.float32(math.exp(-v)) for v in d], dtype=np.float64)
     np.testing.assert_array_equal(row, ref)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    psis=st.lists(
+        st.one_of(
+            st.floats(-1e6, 1e6, allow_nan=False),
+            st.sampled_from([0.0, 1.0, -1.0, 1e-300, 1e6]),
+        ),
+        min_size=1,
+        max_size=20,
+    ),
+    window=st.integers(1, 3),
+    features=st.sampled_from(["ar", "time"]),
+)
+def test_property_exact_matches_sklearn_on_any_stream(
+    psis: list[float], window: int, features: str
+) -> None:
+    arr = np.array(psis)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ref = SVRPredictor(engine="sklearn", window=window, features=features).predict_sequence(arr)
+        got = SVRPredictor(engine="exact", window=window, features=features).predict_sequence(arr)
+        fast = SVRPredictor(engine="fast", window=window, features=features).predict_sequence(arr)
+    assert np.all(np.isfinite(got)) and np.all(np.isfinite(fast))
+    scale = max(1.0, float(np.max(np.abs(arr))))
+    assert np.max(np.abs(got - ref)) <= TOL_DF + 1e-14 * scale  # noise at |psi| ~ 1e6

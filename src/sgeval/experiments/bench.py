@@ -265,8 +265,8 @@ class NoisyTVConfig(_BenchConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> NoisyTVConfig:
-        """The quick variant: 3 seeds, 20 episodes (about a minute per SGE method on one
-        core); ``changes`` override its fields."""
+        """The quick variant: 3 seeds, 20 episodes (a few minutes for all seven methods
+        with ``jobs=2``); ``changes`` override its fields."""
         base: dict[str, Any] = {"seeds": 3, "episodes": 20}
         base.update(changes)
         return cls(**base)
