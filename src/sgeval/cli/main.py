@@ -159,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_run_options(sw, experiment=None)
 
+    from sgeval.experiments.bench import add_bench_parser
+
+    add_bench_parser(sub)
     sub.add_parser("readings", help="list the ambiguity register's named readings and presets")
     rp = sub.add_parser("report", help="redraw the plots and report.md of a finished run folder")
     rp.add_argument("folder", type=Path)
@@ -310,6 +313,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "bench":
+            from sgeval.experiments.bench import run_bench_command
+
+            return run_bench_command(args)
         from sgeval.experiments import describe_register
 
         print(describe_register())
