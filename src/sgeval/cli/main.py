@@ -26,38 +26,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sgeval.cli.argtypes import nonnegative_int, number, positive_int
 from sgeval.errors import ConfigError
 
 __all__ = ["build_parser", "main", "usable_cores"]
 
 METHODS = ("previous", "prototype", "proposed")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
-def _float(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
 
 
 def _grid_item(text: str) -> tuple[str, tuple[str, ...]]:
@@ -84,9 +58,9 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
         "--methods", nargs="+", choices=METHODS, help="methods to run (default: all three)"
     )
     p.add_argument(
-        "--seeds", type=_positive_int, help="number of seeds (Table 9 default 5, Table 5 default 1)"
+        "--seeds", type=positive_int, help="number of seeds (Table 9 default 5, Table 5 default 1)"
     )
-    p.add_argument("--seed", type=_nonnegative_int, help="first seed (default 0)")
+    p.add_argument("--seed", type=nonnegative_int, help="first seed (default 0)")
     p.add_argument(
         "--reading", choices=tuple(READINGS), default="literal", help="named reading preset"
     )
@@ -96,7 +70,7 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
     p.add_argument("--engine", choices=ENGINES, help="SVR engine (default exact)")
     p.add_argument(
         "--jobs",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="parallel worker processes (default: every usable core; 1 runs in this process)",
     )
@@ -106,20 +80,20 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
     if experiment in (None, "table9"):
         g = p.add_argument_group("Table 9 options")
         g.add_argument(
-            "--trials", type=_positive_int, help="trials per run (default 800; quick 100)"
+            "--trials", type=positive_int, help="trials per run (default 800; quick 100)"
         )
         g.add_argument(
-            "--switch-after", type=_positive_int, help="trials on layout a (default 400; quick 50)"
+            "--switch-after", type=positive_int, help="trials on layout a (default 400; quick 50)"
         )
         g.add_argument(
             "--max-steps",
-            type=_positive_int,
+            type=positive_int,
             help="actions per trial before truncation (default 100)",
         )
-        g.add_argument("--sge-weight", type=_float, help="A12: r = r_task + weight * R (default 1)")
+        g.add_argument("--sge-weight", type=number, help="A12: r = r_task + weight * R (default 1)")
         g.add_argument("--record-actions", action="store_true", help="also write actions.csv.gz")
         g.add_argument(
-            "--moving-average", type=_positive_int, default=10, help="Fig. 12 window in trials"
+            "--moving-average", type=positive_int, default=10, help="Fig. 12 window in trials"
         )
 
 
@@ -166,7 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="redraw the plots and report.md of a finished run folder")
     rp.add_argument("folder", type=Path)
     rp.add_argument(
-        "--moving-average", type=_positive_int, default=10, help="Fig. 12 window in trials"
+        "--moving-average", type=positive_int, default=10, help="Fig. 12 window in trials"
     )
     return parser
 

@@ -55,6 +55,7 @@ from sgeval._validation import (
     check_interval,
     check_probability,
 )
+from sgeval.cli.argtypes import nonnegative_int, number, positive_int
 from sgeval.errors import ConfigError, describe
 from sgeval.experiments.bench_loop import ALL_METHODS, UnitParams, run_unit, unit_seeds
 from sgeval.experiments.bench_stats import summarize_metrics
@@ -265,8 +266,8 @@ class NoisyTVConfig(_BenchConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> NoisyTVConfig:
-        """The quick variant: 3 seeds, 20 episodes (a few minutes for all seven methods
-        with ``jobs=2``); ``changes`` override its fields."""
+        """The quick variant: 3 seeds, 20 episodes (85 s for all seven methods with
+        ``jobs=2`` on two shared cores); ``changes`` override its fields."""
         base: dict[str, Any] = {"seeds": 3, "episodes": 20}
         base.update(changes)
         return cls(**base)
@@ -299,7 +300,9 @@ class VibrationGridBenchConfig(_BenchConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> VibrationGridBenchConfig:
-        """The quick variant: 2 seeds, 100 trials, layout b from trial 51."""
+        """The quick variant: 2 seeds, 100 trials, layout b from trial 51 (about 5 min for
+        all seven methods with ``jobs=2`` on two shared cores); ``changes`` override its
+        fields."""
         base: dict[str, Any] = {"seeds": 2, "trials": 100, "switch_after": 50}
         base.update(changes)
         return cls(**base)
@@ -638,31 +641,6 @@ def load_benchmark(out_dir: str | os.PathLike[str]) -> BenchResult:
 
 
 # -- command line ------------------------------------------------------------------------
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
-def _float(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
 
 
 def _override(text: str) -> tuple[str, float]:
@@ -671,7 +649,7 @@ def _override(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(
             f"must look like METHOD=WEIGHT with METHOD in {ALL_METHODS[1:]}, got {text!r}"
         )
-    return method.strip(), _float(value)
+    return method.strip(), number(value)
 
 
 def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
@@ -679,11 +657,11 @@ def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
     p.add_argument("--quick", action="store_true", help="the quick variant (minutes on 2 cores)")
     p.add_argument("--methods", nargs="+", choices=ALL_METHODS, help="methods (default: all)")
     p.add_argument(
-        "--seeds", type=_positive_int, help=f"number of seeds, >= 2 (default {seeds_default})"
+        "--seeds", type=positive_int, help=f"number of seeds, >= 2 (default {seeds_default})"
     )
-    p.add_argument("--seed0", type=_nonnegative_int, help="first seed (default 0)")
-    p.add_argument("--max-steps", type=_positive_int, help="actions per episode (default 100)")
-    p.add_argument("--weight", type=_float, help="intrinsic weight of every method (default 1)")
+    p.add_argument("--seed0", type=nonnegative_int, help="first seed (default 0)")
+    p.add_argument("--max-steps", type=positive_int, help="actions per episode (default 100)")
+    p.add_argument("--weight", type=number, help="intrinsic weight of every method (default 1)")
     p.add_argument(
         "--weight-override",
         type=_override,
@@ -693,8 +671,8 @@ def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
         help="a per-method weight replacing --weight (repeatable)",
     )
     p.add_argument("--engine", choices=ENGINES, help="SVR engine of SGE (default exact)")
-    p.add_argument("--update-every", type=_positive_int, help="actions between module updates")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="parallel workers (default 1)")
+    p.add_argument("--update-every", type=positive_int, help="actions between module updates")
+    p.add_argument("--jobs", type=positive_int, default=1, help="parallel workers (default 1)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
@@ -711,11 +689,11 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     bsub = bench.add_subparsers(dest="benchmark", required=True)
     tv = bsub.add_parser("noisy-tv", help="NoisyTVGrid: is each method drawn to the noisy TV?")
     _add_common(tv, 10)
-    tv.add_argument("--episodes", type=_positive_int, help="episodes per unit (default 100)")
+    tv.add_argument("--episodes", type=positive_int, help="episodes per unit (default 100)")
     vg = bsub.add_parser("vibration-grid", help="the same methods on Table 9's grid")
     _add_common(vg, 5)
-    vg.add_argument("--trials", type=_positive_int, help="trials per unit (default 800)")
-    vg.add_argument("--switch-after", type=_positive_int, help="trials on layout a (default 400)")
+    vg.add_argument("--trials", type=positive_int, help="trials per unit (default 800)")
+    vg.add_argument("--switch-after", type=positive_int, help="trials on layout a (default 400)")
     return bench
 
 
