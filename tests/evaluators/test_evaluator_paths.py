@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import importlib.util
 from typing import Any
 
 import numpy as np
@@ -292,10 +291,6 @@ def test_plain_protocol_object_equals_mean_predictor() -> None:
         assert_records_close(ra, rb, atol=1e-12)
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("sgeval.predictors.svr") is None,
-    reason="sgeval.predictors.svr is not written yet (another helper's file)",
-)
 @pytest.mark.parametrize("method", METHODS)
 def test_evaluate_action_equals_observe_with_svr(method: str) -> None:
     a = SensorEvaluator(method, predictor="svr")

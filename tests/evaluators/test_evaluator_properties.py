@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
@@ -14,17 +12,7 @@ from sgeval.evaluators import METHODS, REGISTER, SensorEvaluator, apply_reading,
 
 pytestmark = pytest.mark.filterwarnings("error")
 
-HAS_SVR = importlib.util.find_spec("sgeval.predictors.svr") is not None
-PREDICTORS = [
-    "last",
-    "mean",
-    pytest.param(
-        "svr",
-        marks=pytest.mark.skipif(
-            not HAS_SVR, reason="sgeval.predictors.svr is not written yet (another helper's file)"
-        ),
-    ),
-]
+PREDICTORS = ["last", "mean", "svr"]
 
 psi_values = st.one_of(
     st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False),
