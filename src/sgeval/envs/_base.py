@@ -13,7 +13,7 @@ from sgeval.envs.layouts import Cell, Layout, render
 from sgeval.envs.sensors import SIGNALS
 from sgeval.errors import ConfigError, InputError, LifecycleError, describe
 
-__all__ = ["REWARD_MODES", "SensorEnv"]
+__all__ = ["REWARD_MODES", "GridSensorEnv", "SensorEnv"]
 
 REWARD_MODES = ("replace", "add")
 RENDER_MODES = ("ansi",)
@@ -67,6 +67,40 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         if self.render_mode != "ansi":
             return None
         return render(self.layout, agent=self.cell, legend=False)
+
+
+class GridSensorEnv(SensorEnv[ObsT], Generic[ObsT]):
+    """Base class of the grid environments: Table 6's rewards and a step limit."""
+
+    goal_reward: float
+    step_reward: float
+    wall_reward: float
+    reward_mode: str
+    max_steps: int
+
+    def _grid_move(self, action: Any) -> tuple[Cell, bool, float, bool, bool]:
+        """One move of a grid environment (one with the Table 6 rewards and ``max_steps``).
+
+        Returns:
+            ``(cell, wall_hit, reward, terminated, truncated)``; the position, step count
+            and episode end are updated.
+        """
+        act = self._check_action(action)
+        cell, wall_hit = self._layout.step(self._current_cell(), act)
+        self.cell = cell
+        self.steps += 1
+        terminated = cell == self._layout.goal
+        truncated = not terminated and self.steps >= self.max_steps
+        self._done = terminated or truncated
+        reward = grid_reward(
+            wall_hit=wall_hit,
+            reached_goal=terminated,
+            goal_reward=self.goal_reward,
+            step_reward=self.step_reward,
+            wall_reward=self.wall_reward,
+            reward_mode=self.reward_mode,
+        )
+        return cell, wall_hit, reward, terminated, truncated
 
 
 def check_rewards(

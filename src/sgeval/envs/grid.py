@@ -10,11 +10,10 @@ from gymnasium import spaces
 
 from sgeval._validation import check_int
 from sgeval.envs._base import (
-    SensorEnv,
+    GridSensorEnv,
     check_max_steps,
     check_reset_options,
     check_rewards,
-    grid_reward,
 )
 from sgeval.envs.layouts import (
     GRID_CHARS,
@@ -61,7 +60,7 @@ def parse_layout_list(layouts: Any, *, allowed: str = GRID_CHARS) -> tuple[Layou
     return tuple(out)
 
 
-class VibrationGrid(SensorEnv[np.int64]):
+class VibrationGrid(GridSensorEnv[np.int64]):
     """A walled grid with small/medium/large vibration zones whose layout changes.
 
     Trials are counted: every ``reset()`` starts a new trial (1-based). Trial ``k``
@@ -196,21 +195,7 @@ class VibrationGrid(SensorEnv[np.int64]):
 
     def step(self, action: Any) -> tuple[np.int64, float, bool, bool, dict[str, Any]]:
         """One move; returns ``(obs, reward, terminated, truncated, info)``."""
-        act = self._check_action(action)
-        cell, wall_hit = self._layout.step(self._current_cell(), act)
-        self.cell = cell
-        self.steps += 1
-        terminated = cell == self._layout.goal
-        truncated = not terminated and self.steps >= self.max_steps
-        self._done = terminated or truncated
-        reward = grid_reward(
-            wall_hit=wall_hit,
-            reached_goal=terminated,
-            goal_reward=self.goal_reward,
-            step_reward=self.step_reward,
-            wall_reward=self.wall_reward,
-            reward_mode=self.reward_mode,
-        )
+        cell, wall_hit, reward, terminated, truncated = self._grid_move(action)
         return (
             np.int64(self._layout.index(cell)),
             reward,

@@ -16,11 +16,10 @@ from numpy.typing import NDArray
 
 from sgeval._validation import check_choice, check_int, check_positive
 from sgeval.envs._base import (
-    SensorEnv,
+    GridSensorEnv,
     check_max_steps,
     check_reset_options,
     check_rewards,
-    grid_reward,
 )
 from sgeval.envs.layouts import NOISY_TV_CHARS, NOISY_TV_DEFAULT, Cell, as_layout
 from sgeval.envs.sensors import periodic_signal, resolve_amplitudes, vibration_signal
@@ -31,7 +30,7 @@ OBS_MODES = ("dict", "cell")
 LEARNABLE_PHASES = ("cell", "clock")
 
 
-class NoisyTVGrid(SensorEnv[Any]):
+class NoisyTVGrid(GridSensorEnv[Any]):
     """A walled grid with calm, learnable and noisy-TV cells (layout chars ``#SGsmlpT``).
 
     Sensor inputs of the cell where an action ends (``info["sensor"]``, float64
@@ -186,20 +185,6 @@ class NoisyTVGrid(SensorEnv[Any]):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """One move; returns ``(obs, reward, terminated, truncated, info)``."""
-        act = self._check_action(action)
-        cell, wall_hit = self._layout.step(self._current_cell(), act)
-        self.cell = cell
-        self.steps += 1
-        terminated = cell == self._layout.goal
-        truncated = not terminated and self.steps >= self.max_steps
-        self._done = terminated or truncated
-        reward = grid_reward(
-            wall_hit=wall_hit,
-            reached_goal=terminated,
-            goal_reward=self.goal_reward,
-            step_reward=self.step_reward,
-            wall_reward=self.wall_reward,
-            reward_mode=self.reward_mode,
-        )
+        _, wall_hit, reward, terminated, truncated = self._grid_move(action)
         obs, info = self._observe(wall_hit)
         return obs, reward, terminated, truncated, info
