@@ -13,7 +13,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit
 
-from sgeval._validation import check_choice, check_finite_scalar, check_positive, check_probability
+from sgeval._validation import (
+    check_choice,
+    check_finite_scalar,
+    check_interval,
+    check_positive,
+    check_probability,
+)
 from sgeval.errors import ConfigError, InputError
 
 __all__ = [
@@ -258,20 +264,12 @@ def evaluation_mean(E: ArrayLike, *, gamma_e: float | None = None) -> FloatArray
     e = _f64(E)
     if gamma_e is None:
         return action_mean(e, absolute=False)
-    gamma_e = check_interval_open_low("gamma_e", gamma_e)
+    gamma_e = check_interval("gamma_e", gamma_e, 0.0, 1.0, low_open=True)
     out = np.empty_like(e)
     m = 0.0
     for j, value in enumerate(e):
         m = float(value) if j == 0 else (1.0 - gamma_e) * m + gamma_e * float(value)
         out[j] = m
-    return out
-
-
-def check_interval_open_low(name: str, value: float) -> float:
-    """``value`` in (0, 1]."""
-    out = check_probability(name, value)
-    if out == 0.0:
-        raise ConfigError(f"{name} must lie in (0, 1], got {value!r}")
     return out
 
 
