@@ -34,7 +34,6 @@ noisy-tv ...`` and ``sgeval bench vibration-grid ...``).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import multiprocessing
 import os
 import sys
@@ -68,8 +67,8 @@ from sgeval.experiments.runner import (
     _json_bytes,
     _load_unit,
     _prepare,
-    _save_unit,
     package_versions,
+    run_resumable,
 )
 from sgeval.experiments.units import UnitResult
 
@@ -563,30 +562,12 @@ def run_benchmark(
         "git_commit": _git_commit(),
     }
     _prepare(out, header, record)
-    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
-        stale.unlink(missing_ok=True)
-
-    done: dict[str, UnitResult] = {}
-    for unit in units:
-        path = units_dir / f"{unit.unit_id}.npz"
-        if path.exists():
-            with contextlib.suppress(OSError, ValueError, KeyError):  # unreadable: run again
-                done[unit.unit_id] = _load_unit(path)
-    pending = [u for u in units if u.unit_id not in done]
-    n_skipped = len(units) - len(pending)
-    bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
-
-    def on_done(result: UnitResult) -> None:
-        _save_unit(units_dir, result)
-        done[result.unit_id] = result
-        bar.update(1)
-
-    try:
-        if pending:
-            _map_units(pending, jobs, progress, on_done)
-    finally:
-        bar.close()
-
+    done, n_skipped = run_resumable(
+        units,
+        units_dir,
+        lambda pending, on_done: _map_units(pending, jobs, progress, on_done),
+        progress=progress,
+    )
     results = tuple(done[u.unit_id] for u in units)
     summary = summarize_bench(config, results)
     files = {"config": out / "config.json", "units": units_dir}
@@ -601,7 +582,7 @@ def run_benchmark(
         results=results,
         summary=summary,
         files=files,
-        n_run=len(pending),
+        n_run=len(units) - n_skipped,
         n_skipped=n_skipped,
         wall_time_s=time.perf_counter() - start,
     )

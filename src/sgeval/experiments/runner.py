@@ -28,6 +28,7 @@ deviation of repetitions), ``null`` with a single seed.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import gzip
 import io
@@ -416,6 +417,51 @@ def _prepare(out: Path, header: dict[str, Any], record: dict[str, Any]) -> None:
     _atomic_write(path, _json_bytes({**header, **record}))
 
 
+def run_resumable(
+    units: Sequence[Any],
+    units_dir: Path,
+    run_pending: Callable[[list[Any], Callable[[UnitResult], None]], None],
+    *,
+    progress: bool,
+) -> tuple[dict[str, UnitResult], int]:
+    """Resume a run folder: load the units already finished in ``units_dir``, run the
+    others through ``run_pending(pending, on_done)`` and save each atomically as it ends.
+
+    Args:
+        units: objects with a ``unit_id``, in run order.
+        units_dir: the folder of finished units (``<unit_id>.npz``).
+        run_pending: runs the pending units, calling ``on_done(result)`` for each.
+        progress: show a progress bar over units.
+
+    Returns:
+        ``(done, n_skipped)``: unit id -> result for every unit, and how many were found
+        finished.
+    """
+    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
+        stale.unlink(missing_ok=True)
+    done: dict[str, UnitResult] = {}
+    for unit in units:
+        path = units_dir / f"{unit.unit_id}.npz"
+        if path.exists():
+            with contextlib.suppress(OSError, ValueError, KeyError):  # unreadable: run again
+                done[unit.unit_id] = _load_unit(path)
+    pending = [u for u in units if u.unit_id not in done]
+    n_skipped = len(units) - len(pending)
+    bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
+
+    def on_done(result: UnitResult) -> None:
+        _save_unit(units_dir, result)
+        done[result.unit_id] = result
+        bar.update(1)
+
+    try:
+        if pending:
+            run_pending(pending, on_done)
+    finally:
+        bar.close()
+    return done, n_skipped
+
+
 def run_experiment(
     config: AnyConfig,
     out_dir: str | os.PathLike[str],
@@ -489,36 +535,14 @@ def run_experiment(
         "git_commit": _git_commit(),
     }
     _prepare(out, header, record)
-    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
-        stale.unlink(missing_ok=True)
 
-    done: dict[str, UnitResult] = {}
-    for unit in units:
-        path = units_dir / f"{unit.unit_id}.npz"
-        if path.exists():
-            try:
-                done[unit.unit_id] = _load_unit(path)
-            except (OSError, ValueError, KeyError) as exc:  # unreadable: run it again
-                del exc
-    pending = [u for u in units if u.unit_id not in done]
-    n_skipped = len(units) - len(pending)
+    def run_pending(pending: list[Any], on_done: Callable[[UnitResult], None]) -> None:
+        if backend == "ray":
+            _run_ray(pending, jobs, address, on_done)
+        else:
+            _run_local(pending, jobs, progress, on_done)
 
-    bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
-
-    def on_done(result: UnitResult) -> None:
-        _save_unit(units_dir, result)
-        done[result.unit_id] = result
-        bar.update(1)
-
-    try:
-        if pending:
-            if backend == "ray":
-                _run_ray(pending, jobs, address, on_done)
-            else:
-                _run_local(pending, jobs, progress, on_done)
-    finally:
-        bar.close()
-
+    done, n_skipped = run_resumable(units, units_dir, run_pending, progress=progress)
     results = tuple(done[u.unit_id] for u in units)
     summary = summarize(config, results)
     files = {"config": out / "config.json", "units": units_dir}
@@ -546,7 +570,7 @@ def run_experiment(
         results=results,
         summary=summary,
         files=files,
-        n_run=len(pending),
+        n_run=len(units) - n_skipped,
         n_skipped=n_skipped,
         wall_time_s=time.perf_counter() - start,
     )
