@@ -93,6 +93,16 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
         g.add_argument("--sge-weight", type=number, help="A12: r = r_task + weight * R (default 1)")
         g.add_argument("--record-actions", action="store_true", help="also write actions.csv.gz")
         g.add_argument(
+            "--epsilon-after-switch",
+            type=number,
+            help="counterfactual: exploration probability from the first trial on layout b",
+        )
+        g.add_argument(
+            "--reset-changed-q",
+            action="store_true",
+            help="counterfactual: at the switch, reset the Q of the moves into changed cells",
+        )
+        g.add_argument(
             "--moving-average", type=positive_int, default=10, help="Fig. 12 window in trials"
         )
 
@@ -167,6 +177,10 @@ def _config(experiment: str, args: argparse.Namespace) -> Any:
                 changes[opt] = getattr(args, opt)
         if getattr(args, "record_actions", False):
             changes["record_actions"] = True
+        if getattr(args, "epsilon_after_switch", None) is not None:
+            changes["epsilon_after_switch"] = args.epsilon_after_switch
+        if getattr(args, "reset_changed_q", False):
+            changes["reset_changed_q"] = True
     return with_readings(cfg.replace(**changes), resolve_preset(args.reading))
 
 

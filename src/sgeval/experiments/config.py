@@ -344,6 +344,13 @@ class Table9Config(ExperimentConfig):
     record_actions: bool = False
     """Also keep a per-action table (``actions.csv.gz``: trial, step, cell, action,
     r_task, R); off by default (Table 9 runs have about a million actions)."""
+    epsilon_after_switch: float | None = None
+    """Counterfactual: the exploration probability from the first trial on the second
+    layout on, in [0, 1]; None keeps ``epsilon`` (the paper)."""
+    reset_changed_q: bool = False
+    """Counterfactual: at the switch, set the Q-values of the moves into the cells the
+    switch changes back to ``q_init`` (see :mod:`sgeval.experiments.diagnostics`); off
+    in the paper."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -358,6 +365,13 @@ class Table9Config(ExperimentConfig):
         _set(self, "q_init", check_finite_scalar("q_init", self.q_init))
         _set(self, "sge_weight", check_finite_scalar("sge_weight", self.sge_weight))
         _check_bool("record_actions", self.record_actions)
+        if self.epsilon_after_switch is not None:
+            _set(
+                self,
+                "epsilon_after_switch",
+                check_probability("epsilon_after_switch", self.epsilon_after_switch),
+            )
+        _check_bool("reset_changed_q", self.reset_changed_q)
         if self.layouts is not None:
             lays = self.layouts
             if isinstance(lays, str) or not isinstance(lays, Sequence) or not lays:

@@ -288,6 +288,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
             result, out / "fig12_actions_per_trial.png", window=moving_average_window
         )
         files["routes"] = plot_routes(result, out / "routes.png")
+        files.update(_diagnostic_figures(result, cfg))
         lines += [
             "# Table 9 reproduction: total actions over the trials (2D dynamic grid)",
             "",
@@ -304,12 +305,29 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
             "",
             "![Greedy routes](routes.png)",
         ]
+        lines += ["", "## Claim tests (pre-registered)", "", _claims_section(result, cfg)]
+        if "q_heatmaps" in files:
+            lines += [
+                "",
+                "## Around the switch",
+                "",
+                "max Q and visits per cell at the snapshot trials (visits since the previous "
+                "snapshot), first seed; and the Q-values of the moves into the cells the "
+                "switch changes, mean over seeds (`sgeval.experiments.diagnostics`).",
+                "",
+                "![Q heatmaps](q_heatmaps.png)",
+                "",
+                "![Q of the changed moves](q_traces.png)",
+            ]
     else:
         lines += [
             f"# Sweep over {cfg.experiment}",
             "",
             sweep_markdown(sweep_rows(result.summary["sweep"])),
         ]
+        base = cfg.base
+        if isinstance(base, Table9Config):
+            lines += ["", "## Claim tests (pre-registered)", "", _claims_section(result, base)]
     if not isinstance(cfg, SweepConfig):
         lines += ["", "## Settings", "", *_settings_lines(cfg)]
     lines += ["", "## Provenance", "", *_versions_lines(result)]
@@ -320,6 +338,52 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
     path.write_text("\n".join(lines) + "\n")
     files["report"] = path
     return files
+
+
+def _claims_section(result: ExperimentResult, cfg: Table9Config) -> str:
+    """The claim tests of :mod:`sgeval.experiments.claims`, one row per option set."""
+    from sgeval.experiments.claims import claims_by_option_set, claims_markdown
+
+    claims = claims_by_option_set(
+        result.table("trials"),
+        trials=cfg.trials,
+        switch_after=cfg.switch_after,
+        methods=cfg.methods,
+    )
+    return (
+        "W1 and W2 are the last quarter of the trials on each layout (the paper's protocol: "
+        "trials 301-400 and 701-800); C1: previous >= 90 in both; C2a/C2b: prototype and "
+        "proposed <= 30 in W1/W2; C3: proposed total lower in mean and std than "
+        "prototype's. See `docs/reproduction.md` for the pre-registration.\n\n"
+        + claims_markdown(claims)
+    )
+
+
+def _diagnostic_figures(result: ExperimentResult, cfg: Table9Config) -> dict[str, Path]:
+    """The figures of :mod:`sgeval.experiments.diagnostics`, when the units recorded them."""
+    from sgeval.experiments import diagnostics
+
+    if not all("snapshots" in r.tables for r in result.results):
+        return {}  # a run folder written before the diagnostics existed
+    layouts = make_grid(cfg).layouts
+    pair = (layouts[0], layouts[-1])
+    out = result.out_dir
+    return {
+        "q_heatmaps": diagnostics.plot_q_heatmaps(
+            result.table("snapshots"),
+            pair,
+            methods=cfg.methods,
+            seed=cfg.seed_list[0],
+            path=out / "q_heatmaps.png",
+            switch_after=cfg.switch_after,
+        ),
+        "q_traces": diagnostics.plot_q_traces(
+            result.table("q_trace"),
+            methods=cfg.methods,
+            path=out / "q_traces.png",
+            switch_after=cfg.switch_after,
+        ),
+    }
 
 
 def _phase_table(result: ExperimentResult) -> str:

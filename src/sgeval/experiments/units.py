@@ -28,6 +28,7 @@ from sgeval.agents import QLearningAgent
 from sgeval.errors import ConfigError
 from sgeval.evaluators import SensorEvaluator, apply_reading, constants_for
 from sgeval.evaluators.constants import CommonConstants
+from sgeval.experiments import diagnostics
 from sgeval.experiments.config import ExperimentConfig, SweepConfig, Table5Config, Table9Config
 from sgeval.predictors import make_predictor
 
@@ -289,10 +290,32 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
         k: [] for k in ("trial", "step", "cell", "action", "r_task", "R")
     }
     routes: dict[str, Any] = {}
+    layouts = env.layouts
+    # Diagnostics (they read no random stream): Q of the moves into the cells each switch
+    # changes, after every trial; max Q and visits per cell at the snapshot trials.
+    traced = [
+        m
+        for i in range(1, len(layouts))
+        for m in diagnostics.changed_moves(layouts[i - 1], layouts[i])
+    ]
+    trace_q: list[NDArray[np.float64]] = []
+    snaps = set(diagnostics.snapshot_trials(T, cfg.switch_after))
+    snap_rows: dict[str, list[Any]] = {k: [] for k in ("trial", "state", "max_q", "visits")}
+    visits = np.zeros(agent.n_states, dtype=np.int64)
     with tqdm(total=T, desc=unit.unit_id, disable=not progress, leave=False) as bar:
         for t in range(T):
             s, _info = env.reset(seed=env_seed if t == 0 else None)
             layout_idx[t] = env.layout_index
+            if t > 0 and layout_idx[t] != layout_idx[t - 1]:
+                diagnostics.apply_switch_counterfactuals(
+                    agent,
+                    diagnostics.changed_moves(
+                        layouts[int(layout_idx[t - 1])], layouts[int(layout_idx[t])]
+                    ),
+                    epsilon_after_switch=cfg.epsilon_after_switch,
+                    reset_changed_q=cfg.reset_changed_q,
+                )
+            visits[int(s)] += 1
             total = task = sum_R = 0.0
             steps = n_walls = 0
             terminated = truncated = False
@@ -308,6 +331,7 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
                     ):
                         act_cols[k].append(v)
                 s = s_next
+                visits[int(s)] += 1
                 steps += 1
                 total += r
                 task += r_task
@@ -315,6 +339,16 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
                 n_walls += bool(info["wall_hit"])
             n_act[t], goal[t], ret[t], task_ret[t] = steps, terminated, total, task
             mean_R[t], walls[t] = sum_R / steps, n_walls
+            trace_q.append(np.array([agent.q[m.state, m.action] for m in traced]))
+            if t + 1 in snaps:
+                for k, v in (
+                    ("trial", np.full(agent.n_states, t + 1)),
+                    ("state", np.arange(agent.n_states)),
+                    ("max_q", agent.q.max(axis=1)),
+                    ("visits", visits.copy()),
+                ):
+                    snap_rows[k].append(v)
+                visits[:] = 0
             if t + 1 == cfg.switch_after:
                 routes["switch"] = _route(agent, env, cfg.max_steps, t + 1)
             bar.update(1)
@@ -330,6 +364,13 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
             "wall_hits": walls,
         }
     }
+    tables["q_trace"] = _q_trace_table(traced, trace_q)
+    tables["snapshots"] = {
+        "trial": np.concatenate(snap_rows["trial"]).astype(np.int64),
+        "state": np.concatenate(snap_rows["state"]).astype(np.int64),
+        "max_q": np.concatenate(snap_rows["max_q"]).astype(np.float64),
+        "visits": np.concatenate(snap_rows["visits"]).astype(np.int64),
+    }
     if cfg.record_actions:
         dtypes = (np.int64, np.int64, np.int64, np.int64, np.float64, np.float64)
         tables["actions"] = {
@@ -341,6 +382,22 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
     return UnitResult(
         unit.unit_id, unit.experiment, unit.method, unit.seed, unit.options, tables, meta
     )
+
+
+def _q_trace_table(
+    traced: list[diagnostics.ChangedMove], trace_q: list[NDArray[np.float64]]
+) -> Table:
+    """Long form: one row per (trial, changed move)."""
+    n_trials, n_moves = len(trace_q), len(traced)
+    q = np.vstack(trace_q) if n_moves else np.zeros((n_trials, 0))
+    return {
+        "trial": np.repeat(np.arange(1, n_trials + 1, dtype=np.int64), n_moves),
+        "move": np.tile(np.asarray([m.label for m in traced], dtype=str), n_trials),
+        "kind": np.tile(np.asarray([m.kind for m in traced], dtype=str), n_trials),
+        "state": np.tile(np.asarray([m.state for m in traced], dtype=np.int64), n_trials),
+        "action": np.tile(np.asarray([m.action for m in traced], dtype=np.int64), n_trials),
+        "q": q.reshape(-1).astype(np.float64),
+    }
 
 
 def _route(agent: QLearningAgent, env: Any, max_steps: int, trial: int) -> dict[str, Any]:
