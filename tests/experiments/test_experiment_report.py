@@ -52,7 +52,7 @@ def test_moving_average_is_bounded(values: list[float], window: int) -> None:
 def test_report_table9(tmp_path: Path) -> None:
     res = run_experiment(tiny9(), tmp_path, progress=False)
     files = write_report(res, moving_average_window=3)
-    assert set(files) == {"fig12", "routes", "report"}
+    assert set(files) == {"fig12", "routes", "q_heatmaps", "q_traces", "report"}
     for key in ("fig12", "routes"):
         assert files[key].read_bytes()[:8] == PNG
     text = files["report"].read_text()
