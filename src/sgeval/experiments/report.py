@@ -31,6 +31,7 @@ from sgeval.experiments.tables import sweep_markdown, sweep_rows, table5_markdow
 from sgeval.experiments.units import make_grid
 
 __all__ = [
+    "departures",
     "moving_average",
     "plot_actions_per_trial",
     "plot_evaluations",
@@ -235,6 +236,117 @@ def plot_routes(result: ExperimentResult, path: Path) -> Path:
     return path
 
 
+REPRODUCTION_DOC = "docs/reproduction.md"
+"""Where the verdicts on the paper's claims are argued (in the sgeval repository)."""
+
+#: Fields that choose what is run, not how: never flagged as departures from the paper.
+_NOT_SETTINGS = {"methods", "seed", "seeds", "seed0", "record_actions"}
+_QUICK_NOTE = (
+    "This run has {trials} trials (the quick preset has 100): too few to show the "
+    "paper's convergence (the paper: 800 trials, the switch after 400). Use it to check "
+    "that things run, not to judge the claims."
+)
+
+
+def departures(cfg: Table5Config | Table9Config) -> list[str]:
+    """The settings of ``cfg`` that differ from the paper's (its config class's defaults).
+
+    Example:
+        >>> departures(Table9Config(trials=100, predictor="last"))
+        ['predictor = last (the paper: svr)', 'trials = 100 (the paper: 800)']
+    """
+    paper = type(cfg)().to_dict()
+    mine = cfg.to_dict()
+    out = []
+    for key in sorted(mine):
+        if key in _NOT_SETTINGS or mine[key] == paper[key]:
+            continue
+        if key in ("layouts", "layout"):
+            out.append(f"{key}: not the default layout(s)")
+        elif key == "readings":
+            readings = ", ".join(f"{k}={v}" for k, v in mine[key].items())
+            out.append(f"register readings {readings} (the paper as we read it: the defaults)")
+        else:
+            out.append(f"{key} = {mine[key]} (the paper: {paper[key]})")
+    return out
+
+
+def _command_line(result: ExperimentResult) -> str | None:
+    import json
+
+    try:
+        data = json.loads((result.out_dir / "config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    argv = data.get("argv") if isinstance(data, dict) else None
+    if argv is None and isinstance(data, dict) and data.get("sessions"):
+        argv = data["sessions"][0].get("argv")
+    if not isinstance(argv, list) or not argv:
+        return None
+    import shlex
+
+    return " ".join(["sgeval", *(shlex.quote(str(a)) for a in argv[1:])])
+
+
+def _verdict(result: ExperimentResult) -> str:
+    cfg = result.config
+    if isinstance(cfg, Table5Config):
+        paper = PAPER_RESULTS["table5"]
+        ours = result.summary["table5"]
+        gaps = [
+            abs(ours[m][v][k] - paper[m][v][k])
+            for m in cfg.methods
+            for v in paper[m]
+            if v in ours.get(m, {})
+            for k in ("mean", "std")
+        ]
+        worst = max(gaps) if gaps else float("nan")
+        word = "matches" if gaps and worst <= 0.01 else "does not reproduce"
+        return f"this run {word} the paper's Table 5 (largest gap of a mean or std: {worst:.4f})."
+    if isinstance(cfg, Table9Config):
+        from sgeval.experiments.claims import claims_by_option_set
+
+        c = claims_by_option_set(
+            result.table("trials"),
+            trials=cfg.trials,
+            switch_after=cfg.switch_after,
+            methods=cfg.methods,
+        )["base"]
+        held = [k for k in ("C1", "C2", "C3") if c[k] is True]
+        failed = [k for k in ("C1", "C2", "C3") if c[k] is False]
+        tail = " (too few trials to judge)" if cfg.trials < 800 else ""
+        return (
+            f"of the paper's Table 9 claims, {', '.join(held) or 'none'} held and "
+            f"{', '.join(failed) or 'none'} failed in this run{tail}."
+        )
+    return "a sweep: each grid point is compared with the paper below."
+
+
+def _header_lines(result: ExperimentResult) -> list[str]:
+    """Preset, command, one-line verdict and the departures from the paper."""
+    cfg = result.config
+    base = cfg.base if isinstance(cfg, SweepConfig) else cfg
+    assert isinstance(base, Table5Config | Table9Config)
+    command = _command_line(result)
+    preset = (
+        "literal (every register entry at its default)"
+        if not base.readings
+        else ("literal plus " + ", ".join(f"{k}={v}" for k, v in base.readings.items()))
+    )
+    lines = [
+        f"- Readings: {preset}.",
+        f"- Command: `{command}`" if command else "- Command: not recorded in config.json.",
+        f"- **Verdict:** {_verdict(result)} The verdict on each of the paper's claims, "
+        f"with its evidence, is in `{REPRODUCTION_DOC}` of the sgeval repository.",
+    ]
+    if isinstance(base, Table9Config) and base.trials < 800:
+        lines += ["", _QUICK_NOTE.format(trials=base.trials)]
+    flagged = departures(base)
+    if flagged:
+        lines += ["", "> **Departs from the paper:** " + "; ".join(flagged) + "."]
+    return lines
+
+
 def _settings_lines(cfg: Table5Config | Table9Config) -> list[str]:
     d = cfg.to_dict()
     skip = {"layouts", "layout"} if d.get("layouts") or d.get("layout") else set()
@@ -267,6 +379,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
     cfg = result.config
     files: dict[str, Path] = {}
     lines: list[str] = []
+    heading = _header_lines(result)
     if isinstance(cfg, Table5Config):
         files["fig09"] = plot_prediction_error(result, out / "fig09_prediction_error.png")
         files["fig10"] = plot_evaluations(result, out / "fig10_evaluation.png")
@@ -328,6 +441,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
         base = cfg.base
         if isinstance(base, Table9Config):
             lines += ["", "## Claim tests (pre-registered)", "", _claims_section(result, base)]
+    lines[1:1] = ["", *heading]
     if not isinstance(cfg, SweepConfig):
         lines += ["", "## Settings", "", *_settings_lines(cfg)]
     lines += ["", "## Provenance", "", *_versions_lines(result)]
