@@ -29,7 +29,10 @@ test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -q
 
 bench: $(VENV)/.installed-dev
+	uptime
 	$(BIN)/python benchmarks/bench_predictors.py
+	$(BIN)/python benchmarks/bench_batched.py
+	$(BIN)/python benchmarks/profile_predictors.py
 	$(BIN)/python benchmarks/bench_evaluator.py
 
 clean:

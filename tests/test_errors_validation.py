@@ -519,3 +519,95 @@ def test_formula_arguments_are_validated(call: Any, field: str, shown: str) -> N
         call()
     assert isinstance(exc.value, ConfigError | InputError)
     assert_names(exc, field, shown)
+
+
+# -- issue 11: hardening ----------------------------------------------------------------------
+def test_predictor_error_is_an_input_error_and_a_runtime_error() -> None:
+    from sgeval.errors import PredictorError
+
+    assert issubclass(PredictorError, InputError)
+    assert issubclass(PredictorError, ValueError) and issubclass(PredictorError, RuntimeError)
+
+
+def test_validators_catch_overflow() -> None:
+    from sgeval._validation import check_finite_scalar, check_input, check_int
+
+    with pytest.raises(ConfigError, match="N must be finite"):
+        check_finite_scalar("N", 10**400)
+    with pytest.raises(InputError, match="psi"):
+        check_input("psi", 10**400)
+    with pytest.raises(ConfigError, match="m must be <= 5"):
+        check_int("m", 6, maximum=5)
+    for cls in (CommonConstants, PreviousConstants, PrototypeConstants, ProposedConstants):
+        with pytest.raises(ConfigError, match="N"):
+            cls(N=10**400)
+
+
+class _NaNAfter:
+    """A predictor whose forecasts turn NaN after ``n`` inputs (a predictor failure)."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.seen = n, 0
+
+    def reset(self) -> None:
+        self.seen = 0
+
+    def predict_next(self) -> float:
+        return math.nan if self.seen >= self.n else 0.0
+
+    def update(self, psi: float) -> None:
+        self.seen += 1
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_predictor_failure_leaves_the_evaluator_unchanged(method: str) -> None:
+    from sgeval.errors import PredictorError
+
+    ev = SensorEvaluator(method, predictor=_NaNAfter(5))
+    ev.evaluate_action([0.1, 0.2, 0.3])
+    before = ev.state_dict()
+    with pytest.raises(PredictorError, match="forecast"):
+        ev.evaluate_action(np.linspace(0, 1, 10))
+    after = ev.state_dict()
+    np.testing.assert_array_equal(after["state"], before["state"])
+    np.testing.assert_array_equal(after["window"], before["window"])
+    assert after["n_actions"] == before["n_actions"] == 1 and not ev.in_action
+    assert after["predictor"].seen == before["predictor"].seen  # the predictor too
+    ev.begin_action()
+    for psi in range(5):
+        ev.observe(psi * 0.1)
+    snap = ev.state_dict()
+    with pytest.raises(PredictorError):
+        ev.observe(0.6)
+    np.testing.assert_array_equal(ev.state_dict()["state"], snap["state"])
+
+
+def test_multi_sensor_is_all_or_nothing() -> None:
+    from sgeval.errors import PredictorError
+
+    ev = MultiSensorEvaluator(2, method="proposed", predictor=["last", _NaNAfter(2)])
+    before = [s.state_dict()["state"].copy() for s in ev.sensors]
+    with pytest.raises(PredictorError):
+        ev.evaluate_action(np.ones((2, 5)))  # sensor 0 succeeds, sensor 1 fails
+    for s, b in zip(ev.sensors, before, strict=True):
+        np.testing.assert_array_equal(s.state_dict()["state"], b)
+
+
+def test_state_dict_keys_and_types_are_checked_by_name() -> None:
+    ev = SensorEvaluator("proposed", predictor="last")
+    ev.evaluate_action([0.1, 0.2])
+    good = ev.state_dict()
+    cases = {
+        "missing": ({k: v for k, v in good.items() if k != "window"}, "window"),
+        "window shape": ({**good, "window": np.zeros(3)}, "window"),
+        "count": ({**good, "state": np.r_[good["state"][:6], 51.0, good["state"][7:]]}, r"\[6\]"),
+        "in_action": ({**good, "in_action": "yes"}, "in_action"),
+        "mu_E": ({**good, "mu_E": 2.0}, "mu_E"),
+        "n_actions": ({**good, "n_actions": -1}, "n_actions"),
+        "predictor": ({**good, "predictor": {"last": "x"}}, "predictor"),
+        "not a dict": ([1, 2], "dict"),
+    }
+    for name, (state, key) in cases.items():
+        with pytest.raises(ConfigError, match=key):
+            ev.load_state_dict(state)  # type: ignore[arg-type]
+        assert np.array_equal(ev.state_dict()["state"], good["state"]), name

@@ -16,21 +16,40 @@ from numpy.typing import NDArray
 from sgeval.errors import ConfigError, InputError, describe
 
 __all__ = [
+    "MAX_DATA",
+    "MAX_INPUT",
+    "as_bounded_array",
     "as_finite_array",
+    "broadcast_shape",
     "check_choice",
     "check_finite_scalar",
+    "check_input",
+    "check_inputs",
     "check_int",
     "check_interval",
     "check_positive",
     "check_probability",
+    "plain_equal",
 ]
+
+
+#: Largest magnitude of a sensor input (and of a forecast) the evaluators accept. Within
+#: it every intermediate of the evaluation (errors up to ``2e100``, their weighted means
+#: and changes) stays within :data:`MAX_DATA`, so finite inputs never give NaN.
+MAX_INPUT = 1e100
+#: Largest magnitude of a data argument the pure formulas (:mod:`sgeval.formulas`) accept:
+#: their squares and products of two such values (``<= 1e300``) stay finite.
+MAX_DATA = 1e150
 
 
 def check_finite_scalar(name: str, value: Any) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ConfigError(f"{name} must be a real number, got {describe(value)}")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError as exc:  # an int beyond the float range
+        raise ConfigError(f"{name} must be finite, got {describe(value)}") from exc
     if not math.isfinite(out):
         raise ConfigError(f"{name} must be finite, got {value!r}")
     return out
@@ -70,13 +89,18 @@ def check_probability(name: str, value: Any) -> float:
     return check_interval(name, value, 0.0, 1.0)
 
 
-def check_int(name: str, value: Any, *, minimum: int | None = None) -> int:
-    """Return ``value`` as an int, or raise unless it is an integer >= ``minimum``."""
+def check_int(
+    name: str, value: Any, *, minimum: int | None = None, maximum: int | None = None
+) -> int:
+    """Return ``value`` as an int, or raise unless it is an integer in
+    ``[minimum, maximum]`` (either bound may be None)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ConfigError(f"{name} must be an integer, got {describe(value)}")
     out = int(value)
     if minimum is not None and out < minimum:
-        raise ConfigError(f"{name} must be >= {minimum}, got {value!r}")
+        raise ConfigError(f"{name} must be >= {minimum}, got {describe(value)}")
+    if maximum is not None and out > maximum:
+        raise ConfigError(f"{name} must be <= {maximum}, got {describe(value)}")
     return out
 
 
@@ -93,14 +117,14 @@ def as_finite_array(name: str, value: Any, *, ndim: int | None = None) -> NDArra
     of the wrong number of dimensions."""
     try:
         raw = np.asarray(value)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"{name} must be numeric, got {describe(value)}") from exc
     # Only real numbers: no strings, bytes, booleans, complex numbers or objects.
     if raw.dtype.kind not in "iuf":
         if raw.dtype.kind == "O":
             try:
                 raw = raw.astype(np.float64)
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, OverflowError) as exc:
                 raise InputError(f"{name} must be real numbers, got {describe(value)}") from exc
         else:
             raise InputError(
@@ -112,4 +136,68 @@ def as_finite_array(name: str, value: Any, *, ndim: int | None = None) -> NDArra
     if not np.all(np.isfinite(arr)):
         bad = arr[~np.isfinite(arr)].ravel()[0]
         raise InputError(f"{name} must be finite, got a value {bad!r}")
+    return arr
+
+
+def as_bounded_array(
+    name: str, value: Any, *, bound: float = MAX_DATA, min_ndim: int = 0
+) -> NDArray[np.float64]:
+    """:func:`as_finite_array`, also requiring ``|value| <= bound`` elementwise and at
+    least ``min_ndim`` dimensions; raises :class:`InputError`."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim >= min_ndim:
+        # fast path (the evaluators' hot loop): one reduction; NaN and inf fail the test
+        top = float(np.max(np.abs(value))) if value.size else 0.0
+        if top <= bound and math.isfinite(top):
+            return value
+    arr = as_finite_array(name, value)
+    if arr.ndim < min_ndim:
+        raise InputError(
+            f"{name} must have at least {min_ndim} dimension(s), got shape {arr.shape}"
+        )
+    if arr.size and not float(np.max(np.abs(arr))) <= bound:
+        raise InputError(
+            f"{name} must lie within +-{bound:g}, got a value {float(np.max(np.abs(arr)))!r}"
+        )
+    return arr
+
+
+def broadcast_shape(**arrays: NDArray[Any]) -> tuple[int, ...]:
+    """The broadcast shape of the named arrays, or :class:`InputError` naming them."""
+    try:
+        return tuple(np.broadcast_shapes(*(a.shape for a in arrays.values())))
+    except ValueError as exc:
+        shapes = ", ".join(f"{k} {a.shape}" for k, a in arrays.items())
+        raise InputError(f"{' and '.join(arrays)} must broadcast, got shapes {shapes}") from exc
+
+
+def check_input(name: str, value: Any) -> float:
+    """Return a sensor input as a float, or raise :class:`InputError` unless it is a real
+    number within ``+-MAX_INPUT``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(
+        value, int | float | np.integer | np.floating
+    ):
+        raise InputError(f"{name} must be a real number, got {describe(value)}")
+    try:
+        out = float(value)
+    except OverflowError as exc:
+        raise InputError(f"{name} must lie within +-{MAX_INPUT:g}, got {describe(value)}") from exc
+    if not abs(out) <= MAX_INPUT:  # NaN fails too
+        raise InputError(f"{name} must be finite and within +-{MAX_INPUT:g}, got {value!r}")
+    return out
+
+
+def plain_equal(a: Any, b: Any) -> bool:
+    """``a == b`` for plain data (dicts, lists, numbers, strings); False when the
+    comparison itself fails (arrays inside a tampered state, odd objects)."""
+    try:
+        return type(a) is type(b) and bool(a == b)
+    except Exception:
+        return False
+
+
+def check_inputs(name: str, value: Any) -> NDArray[np.float64]:
+    """A 1-D float64 array of sensor inputs within ``+-MAX_INPUT``, or :class:`InputError`."""
+    arr = as_bounded_array(name, value, bound=MAX_INPUT, min_ndim=1)
+    if arr.ndim != 1:
+        raise InputError(f"{name} must have 1 dimension(s), got shape {arr.shape}")
     return arr

@@ -34,8 +34,14 @@ class LifecycleError(RuntimeError):
     """A stateful object was used out of order (e.g. ``observe`` outside an action)."""
 
 
-class PredictorError(RuntimeError):
-    """A predictor returned a forecast that is not a finite number."""
+class PredictorError(InputError, RuntimeError):
+    """A predictor returned a forecast that is not a finite number within the input bound.
+
+    Within the documented input bound (:data:`sgeval._validation.MAX_INPUT`) the built-in
+    predictors give finite forecasts, so this error means that the input drove the
+    predictor out of range: it is an :class:`InputError` (hence a ``ValueError``). It is
+    also a ``RuntimeError``, as it was before, so ``except RuntimeError`` keeps working.
+    """
 
 
 def describe(value: Any) -> str:

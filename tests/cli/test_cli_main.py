@@ -159,3 +159,64 @@ def test_console_script_entry_point() -> None:
         check=False,
     )
     assert proc.returncode == 0 and "A15" in proc.stdout
+
+
+# -- issue 11: one-line failures, the Table 9 switch check ------------------------------------
+SWITCH = [
+    "--predictor",
+    "last",
+    "--seeds",
+    "1",
+    "--max-steps",
+    "10",
+    "--jobs",
+    "1",
+    "--no-progress",
+]
+
+
+def test_switch_after_at_or_beyond_trials_is_an_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    for switch in ("4", "9"):
+        args = ["reproduce", "table9", "--out", str(tmp_path / switch), "--trials", "4"]
+        assert main([*args, "--switch-after", switch, *SWITCH]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "--no-switch" in err and "switch_after" in err
+        assert not (tmp_path / switch).exists()  # refused before anything is written
+
+
+@pytest.mark.parametrize("flag", [["--switch-after", "0"], ["--no-switch"]])
+def test_never_switching_is_explicit(tmp_path: Path, flag: list[str]) -> None:
+    args = ["reproduce", "table9", "--out", str(tmp_path), "--trials", "3", *flag, *SWITCH]
+    assert main(args) == 0
+    cfg = json.loads((tmp_path / "config.json").read_text())["config"]
+    assert cfg["switch_after"] >= cfg["trials"] == 3
+    with (tmp_path / "trials.csv").open() as fh:
+        layouts = {row.split(",")[4] for row in list(fh)[1:]}
+    assert layouts == {"0"}  # every trial on layout a
+
+
+def test_debug_shows_the_traceback(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    (tmp_path / "config.json").write_text("null")
+    assert main(["report", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    from sgeval.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"config\.json"):
+        main(["--debug", "report", str(tmp_path)])
+
+
+def test_oserror_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    def refuse(*_args: object, **_kw: object) -> None:
+        raise PermissionError(13, "Permission denied", str(tmp_path / "units"))
+
+    monkeypatch.setattr(os, "replace", refuse)
+    args = ["reproduce", "table9", "--out", str(tmp_path), "--trials", "4", "--switch-after", "2"]
+    assert main([*args, *SWITCH]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Permission denied" in err and str(tmp_path) in err

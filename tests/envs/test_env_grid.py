@@ -290,7 +290,7 @@ def test_render_ansi() -> None:
         ({"amplitudes": {"T": 1.0}}, r"amplitudes has an unknown key 'T'"),
         ({"signal": "iid2"}, r"signal must be one of"),
         ({"period": -2}, r"period must be > 0"),
-        ({"render_mode": "rgb_array"}, r"render_mode must be one of"),
+        ({"render_mode": "human"}, r"render_mode must be one of"),
     ],
 )
 def test_bad_arguments(kwargs: dict[str, Any], pattern: str) -> None:

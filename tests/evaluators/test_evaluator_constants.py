@@ -49,6 +49,7 @@ METHOD_CASES: dict[str, dict[str, tuple[dict[str, Any], Any]]] = {
         "mC": ({}, 0.5),
         "pF": ({}, 1.0),
         "mF": ({}, 1.0),
+        "curiosity_denominator": ({}, "mC"),
     },
     "proposed": {
         "b": ({}, 5),

@@ -52,6 +52,7 @@ def test_jobs_1_and_2_identical(tmp_path: Path, cfg5: Table5Config, cfg9: Table9
 def test_summary_schema_table9(tmp_path: Path, cfg9: Table9Config) -> None:
     res = run_experiment(cfg9, tmp_path, progress=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [b["unit_id"] for b in summary.pop("built_from")] == [u.unit_id for u in res.units]
     assert summary == res.summary
     assert list(summary) == ["table9"]
     assert list(summary["table9"]) == list(cfg9.methods)
@@ -79,7 +80,7 @@ def test_summary_std_is_null_with_one_seed(tmp_path: Path) -> None:
 def test_summary_schema_table5(tmp_path: Path, cfg5: Table5Config) -> None:
     res = run_experiment(cfg5, tmp_path, progress=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert list(summary) == ["table5"]
+    assert list(summary) == ["table5", "built_from"]
     inputs = res.table("inputs")
     for method in cfg5.methods:
         assert list(summary["table5"][method]) == ["small", "medium", "large"]
@@ -252,7 +253,8 @@ def test_resume_after_kill(tmp_path: Path, sig: signal.Signals, jobs: int) -> No
     finished = len(_finished_units(out))
     assert 1 <= finished < 6, finished  # it really was interrupted mid-run
     assert not (out / "summary.json").exists()
-    resumed = run_experiment(cfg, out, progress=False)
+    # the child computed its own code state: the shared tree may have changed meanwhile
+    resumed = run_experiment(cfg, out, progress=False, allow_code_change=True)
     assert resumed.n_skipped == finished and resumed.n_run == 6 - finished
     assert _bytes(out) == _bytes(tmp_path / "ref")
     assert resumed.summary == ref.summary

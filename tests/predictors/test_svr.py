@@ -454,4 +454,19 @@ def test_fast_warm_start_state_is_consistent(gamma: object) -> None:
     K = np.exp(-g * (X - X.T) ** 2)
     m = state["f_valid"]
     assert m == 30
-    np.testing.assert_allclose(state["f"][:m], (K @ beta)[:m], atol=1e-9)
+    # the fast kernel's exp has a relative error below 7.5e-9 (exp_poly7)
+    bound = 7.5e-9 * float(np.abs(beta).sum()) + 1e-12
+    np.testing.assert_allclose(state["f"][:m], (K @ beta)[:m], rtol=0, atol=bound)
+
+
+def test_fast_exp_poly7_accuracy() -> None:
+    from sgeval.predictors import _smo_fast
+
+    xs = np.concatenate([np.linspace(-708.0, 0.0, 20001), -np.geomspace(1e-300, 50.0, 2001)])
+    ref = np.exp(xs)
+    got = np.empty_like(xs)
+    _smo_fast.exp_poly7_array(xs, got)
+    assert np.max(np.abs(got - ref) / ref) <= 7.5e-9  # the documented bound
+    got0 = np.empty(1)
+    _smo_fast.exp_poly7_array(np.zeros(1), got0)
+    assert got0[0] == 1.0  # the kernel diagonal is exactly 1

@@ -101,9 +101,9 @@ def test_load_state_dict_rejects_other_module(name: str) -> None:
     src = FACTORIES[other]()
     src.reset(0)
     module = FACTORIES[name]()
-    with pytest.raises(InputError, match=r"state\['name'\]"):
+    with pytest.raises(ConfigError, match=r"state\['name'\]"):
         module.load_state_dict(src.state_dict())
-    with pytest.raises(InputError, match="state must be"):
+    with pytest.raises(ConfigError, match="state must be"):
         module.load_state_dict({"bad": 1})
 
 
@@ -133,7 +133,8 @@ def test_decay_shrinks_weight_per_update(name: str) -> None:
     assert a.current_weight == 1.0
 
 
-@pytest.mark.parametrize("name", NAMES)
+# RND divides by the std of the discounted intrinsic return instead (test_rnd_reward).
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "rnd"])
 def test_normalize_divides_by_running_std(name: str) -> None:
     batches = batch_stream(6, 4)
     a, b = FACTORIES[name](normalize=False), FACTORIES[name](normalize=True)

@@ -57,7 +57,8 @@ def test_sge_on_vibration_grid_reports_curiosity_and_fear() -> None:
     env = IntrinsicRewardWrapper(gym.make("sgeval/VibrationGrid-v0"), SGEReward())
     env.reset(seed=0)
     _, reward, _, _, info = env.step(env.action_space.sample())
-    assert set(info["sge"]) == {"curiosity", "fear", "E", "R"}
+    assert set(info["sge"]) == {"curiosity", "fear", "fear_strength", "E", "R"}
+    assert info["sge"]["fear_strength"] == pytest.approx(1.0 - info["sge"]["fear"])
     assert 0.0 <= info["sge"]["curiosity"] <= 1.0 and 0.0 <= info["sge"]["fear"] <= 1.0
     assert reward == pytest.approx(info["extrinsic"] + info["intrinsic"])
     assert info["intrinsic"] == info["sge"]["R"]

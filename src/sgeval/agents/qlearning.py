@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import check_finite_scalar, check_int, check_interval, check_probability
+from sgeval._validation import (
+    check_finite_scalar,
+    check_input,
+    check_int,
+    check_interval,
+    check_probability,
+)
 from sgeval.errors import ConfigError, InputError, describe
 
 __all__ = ["QLearningAgent"]
@@ -123,16 +130,16 @@ class QLearningAgent:
         Args:
             s: state the action was taken in.
             a: the action.
-            r: reward received (finite).
+            r: reward received (finite, within ``+-1e100``).
             s_next: the state reached.
             terminated: True when ``s_next`` is terminal (no bootstrap). Pass False for
                 a truncated episode: the step limit is not a property of the state.
         """
         si, ai = self._state("s", s), self._action(a)
         sn = self._state("s_next", s_next)
-        r = float(r)
-        if not np.isfinite(r):
-            raise InputError(f"r must be finite, got {r!r}")
+        r = check_input("r", r)  # a real number within the bound keeps Q finite
+        if not isinstance(terminated, bool | np.bool_):
+            raise InputError(f"terminated must be a bool, got {describe(terminated)}")
         target = r if terminated else r + self.gamma * float(self.q[sn].max())
         td = target - float(self.q[si, ai])
         self.q[si, ai] += self.alpha * td
@@ -162,16 +169,40 @@ class QLearningAgent:
         Raises:
             ConfigError: the shape or a hyper-parameter differs.
         """
-        for key in ("n_states", "n_actions", "alpha", "gamma", "epsilon", "q_init"):
-            if state.get(key) != getattr(self, key):
+        keys = ("n_states", "n_actions", "alpha", "gamma", "epsilon", "q_init", "q", "rng")
+        if not isinstance(state, Mapping) or set(state) != set(keys):
+            raise ConfigError(
+                f"state_dict must be a dict with the keys {keys}, got {describe(state)}"
+            )
+        for key in keys[:6]:
+            value = state[key]
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or value != getattr(self, key)
+            ):
                 raise ConfigError(
-                    f"state_dict {key} must be {getattr(self, key)!r}, got {state.get(key)!r}"
+                    f"state_dict[{key!r}] must be {getattr(self, key)!r}, got {describe(value)}"
                 )
-        q = np.asarray(state["q"], dtype=np.float64)
-        if q.shape != self.q.shape:
-            raise ConfigError(f"state_dict q must have shape {self.q.shape}, got {q.shape}")
-        self.q = q.copy()
-        self.rng.bit_generator.state = state["rng"]
+        try:
+            q = np.array(state["q"], dtype=np.float64)  # a copy
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ConfigError(
+                f"state_dict['q'] must be numeric, got {describe(state['q'])}"
+            ) from exc
+        if q.shape != self.q.shape or not np.all(np.isfinite(q)):
+            raise ConfigError(
+                f"state_dict['q'] must be finite with shape {self.q.shape}, got {describe(q)}"
+            )
+        rng = np.random.Generator(type(self.rng.bit_generator)())
+        try:
+            rng.bit_generator.state = state["rng"]
+        except (TypeError, ValueError, KeyError, IndexError, OverflowError) as exc:
+            raise ConfigError(
+                f"state_dict['rng'] is not a {type(self.rng.bit_generator).__name__} state"
+            ) from exc
+        self.q = q
+        self.rng.bit_generator.state = rng.bit_generator.state
 
     def __repr__(self) -> str:
         return (

@@ -10,24 +10,28 @@
     sgeval sweep --out DIR --experiment table5|table9 --grid A7=ar-1,ar-3,time
                  --grid A1=multiplicative,additive [--methods ...] [--seeds N] [--jobs N]
     sgeval readings                        (list the ambiguity register and the presets)
+    sgeval audit table5 [--json]           (is Table 5 consistent with any error distribution?)
     sgeval report DIR                      (redraw the plots and report.md of a run folder)
 
 Every run folder resumes: the same command on the same ``--out`` skips finished units.
 Bad option values end with an argparse message naming the option (exit status 2);
-configuration errors are shown as one line without a traceback (exit status 2).
+every expected failure (a configuration error, a bad run folder, a file that cannot be
+written) is one line on stderr without a traceback (exit status 2; ``--debug`` shows the
+traceback); Ctrl-C stops the workers and exits with status 130 and the resume hint.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from sgeval.cli.argtypes import nonnegative_int, number, positive_int
-from sgeval.errors import ConfigError
+from sgeval.errors import ConfigError, SGEvalError
 
 __all__ = ["build_parser", "main", "usable_cores"]
 
@@ -77,14 +81,23 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="where units run")
     p.add_argument("--address", help="Ray cluster address (with --backend ray)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    p.add_argument(
+        "--allow-code-change",
+        action="store_true",
+        help="resume a folder last run with another commit or other uncommitted changes "
+        "(recorded in config.json)",
+    )
     if experiment in (None, "table9"):
         g = p.add_argument_group("Table 9 options")
         g.add_argument(
             "--trials", type=positive_int, help="trials per run (default 800; quick 100)"
         )
         g.add_argument(
-            "--switch-after", type=positive_int, help="trials on layout a (default 400; quick 50)"
+            "--switch-after",
+            type=nonnegative_int,
+            help="trials on layout a (default 400; quick 50); 0 never switches",
         )
+        g.add_argument("--no-switch", action="store_true", help="stay on layout a for every trial")
         g.add_argument(
             "--max-steps",
             type=positive_int,
@@ -92,6 +105,11 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> N
         )
         g.add_argument("--sge-weight", type=number, help="A12: r = r_task + weight * R (default 1)")
         g.add_argument("--record-actions", action="store_true", help="also write actions.csv.gz")
+        g.add_argument(
+            "--layout-seed",
+            type=nonnegative_int,
+            help="run on the generated layout pair generate_dynamic_pair(K) (layout seed-K)",
+        )
         g.add_argument(
             "--epsilon-after-switch",
             type=number,
@@ -115,6 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
             "Self-Generating Evaluation (Okada & Kurashige 2025): reproduce the paper's "
             "experiments."
         ),
+    )
+    parser.add_argument(
+        "--debug", action="store_true", help="show a traceback for every error, not one line"
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -147,6 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_bench_parser(sub)
     sub.add_parser("readings", help="list the ambiguity register's named readings and presets")
+    au = sub.add_parser("audit", help="audits of the paper's published numbers")
+    ausub = au.add_subparsers(dest="target", required=True)
+    t5 = ausub.add_parser(
+        "table5", help="is Table 5 consistent with any error distribution? (LP, HiGHS)"
+    )
+    t5.add_argument("--json", action="store_true", help="print a JSON list instead of tables")
     rp = sub.add_parser("report", help="redraw the plots and report.md of a finished run folder")
     rp.add_argument("folder", type=Path)
     rp.add_argument(
@@ -175,8 +202,13 @@ def _config(experiment: str, args: argparse.Namespace) -> Any:
         for opt in ("trials", "switch_after", "max_steps", "sge_weight"):
             if getattr(args, opt, None) is not None:
                 changes[opt] = getattr(args, opt)
+        if getattr(args, "no_switch", False) or changes.get("switch_after") == 0:
+            # never switch: one layout for every trial (switch_after >= trials)
+            changes["switch_after"] = changes.get("trials") or getattr(cfg, "trials", 1)
         if getattr(args, "record_actions", False):
             changes["record_actions"] = True
+        if getattr(args, "layout_seed", None) is not None:
+            changes.update(layout=f"seed-{args.layout_seed}", layouts=None)
         if getattr(args, "epsilon_after_switch", None) is not None:
             changes["epsilon_after_switch"] = args.epsilon_after_switch
         if getattr(args, "reset_changed_q", False):
@@ -202,7 +234,21 @@ def _run(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
         backend=args.backend,
         address=args.address,
         progress=not args.no_progress,
+        allow_code_change=bool(getattr(args, "allow_code_change", False)),
     )
+
+
+def _check_switch(cfg: Any, args: argparse.Namespace) -> None:
+    """Table 9: a switch at or after the last trial never happens, so it must be asked
+    for (``--switch-after 0`` or ``--no-switch``), not reached by accident."""
+    if getattr(cfg, "experiment", None) != "table9":
+        return
+    never = getattr(args, "no_switch", False) or getattr(args, "switch_after", None) == 0
+    if not never and cfg.switch_after >= cfg.trials:
+        raise ConfigError(
+            f"switch_after ({cfg.switch_after}) must be below trials ({cfg.trials}), or no "
+            "layout switch ever happens; pass --switch-after 0 or --no-switch to run without one"
+        )
 
 
 def _print_result(result: Any, files: dict[str, Path], args: argparse.Namespace) -> None:
@@ -225,7 +271,9 @@ def _print_result(result: Any, files: dict[str, Path], args: argparse.Namespace)
         cfg = result.config
         print(
             f"Table 9 (total actions over {cfg.trials} trials, switch after {cfg.switch_after}, "
-            f"mean ± std over {cfg.seeds} seed(s)) vs the paper (800 trials, 5 seeds):"
+            f"mean ± std over {cfg.seeds} seed(s)"
+            + ("" if cfg.layout is None else f", layout {cfg.layout}")
+            + ") vs the paper (800 trials, 5 seeds):"
         )
         print(table9_markdown(result.summary["table9"], trials=cfg.trials))
     else:
@@ -248,6 +296,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         args.quick = True
     for target in targets:
         cfg = _config(target, args)
+        _check_switch(cfg, args)
         out = args.out / target if args.target == "quick" else args.out
         result = _run(cfg, out, args)
         files = {
@@ -268,6 +317,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from sgeval.experiments.report import write_report
 
     base = _config(args.experiment, args)
+    _check_switch(base, args)
     cfg = SweepConfig(experiment=args.experiment, base=base, grid=tuple(args.grid))
     result = _run(cfg, args.out, args)
     files = {**result.files, **write_report(result)}
@@ -301,6 +351,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "audit":
+            from sgeval.audit import run_audit_command
+
+            return run_audit_command(json_output=args.json)
         if args.command == "bench":
             from sgeval.experiments.bench import run_bench_command
 
@@ -309,12 +363,24 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(describe_register())
         return 0
-    except ConfigError as exc:
-        print(f"sgeval: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
+        if argv is None:  # the console script: a second Ctrl-C while exiting changes nothing
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("sgeval: interrupted; run the same command again to resume", file=sys.stderr)
         return 130
+    except (SGEvalError, OSError) as exc:  # expected failures: one line, no traceback
+        if args.debug:
+            raise
+        print(f"sgeval: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"cannot use {exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":  # pragma: no cover

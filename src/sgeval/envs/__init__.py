@@ -6,7 +6,8 @@ Importing this package registers (once):
 * ``sgeval/VibrationGrid-v0``: :class:`VibrationGrid` (paper Section 4.2).
 * ``sgeval/NoisyTVGrid-v0``: :class:`NoisyTVGrid` (noisy-TV benchmark).
 
-Layouts are data (:mod:`sgeval.envs.layouts`); see ``docs/environments.md``.
+Layouts are data (:mod:`sgeval.envs.layouts`); a seeded family of dynamic grid pairs is
+:func:`generate_dynamic_pair` (:mod:`sgeval.envs.generate`); see ``docs/environments.md``.
 """
 
 from __future__ import annotations
@@ -14,14 +15,18 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 from sgeval.envs.corridor import VibrationCorridor
+from sgeval.envs.generate import dynamic_pair, generate_dynamic_pair
 from sgeval.envs.grid import VibrationGrid
 from sgeval.envs.layouts import (
     CORRIDOR_DEFAULT,
     GRID_LAYOUT_A,
     GRID_LAYOUT_B,
+    GRID_VARIANT_CORRIDOR_START,
+    GRID_VARIANT_NEVER_WALL,
     NOISY_TV_DEFAULT,
     Layout,
     LayoutError,
+    check_dynamic_pair,
     parse_layout,
     render,
     shortest_path,
@@ -35,12 +40,17 @@ __all__ = [
     "ENV_IDS",
     "GRID_LAYOUT_A",
     "GRID_LAYOUT_B",
+    "GRID_VARIANT_CORRIDOR_START",
+    "GRID_VARIANT_NEVER_WALL",
     "NOISY_TV_DEFAULT",
     "Layout",
     "LayoutError",
     "NoisyTVGrid",
     "VibrationCorridor",
     "VibrationGrid",
+    "check_dynamic_pair",
+    "dynamic_pair",
+    "generate_dynamic_pair",
     "parse_layout",
     "register_envs",
     "render",

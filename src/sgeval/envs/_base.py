@@ -7,16 +7,37 @@ from typing import Any, Generic, TypeVar
 
 import gymnasium as gym
 import numpy as np
+from numpy.typing import NDArray
 
 from sgeval._validation import check_choice, check_finite_scalar, check_int, check_positive
 from sgeval.envs.layouts import Cell, Layout, render
 from sgeval.envs.sensors import SIGNALS
 from sgeval.errors import ConfigError, InputError, LifecycleError, describe
 
-__all__ = ["REWARD_MODES", "GridSensorEnv", "SensorEnv"]
+__all__ = ["CELL_COLOURS", "REWARD_MODES", "GridSensorEnv", "SensorEnv", "render_rgb"]
 
 REWARD_MODES = ("replace", "add")
-RENDER_MODES = ("ansi",)
+RENDER_MODES = ("ansi", "rgb_array")
+
+#: Pixels per grid cell in ``render_mode="rgb_array"`` (16 keeps video encoders happy:
+#: most want frame sizes that are multiples of 16).
+CELL_PIXELS = 16
+
+#: RGB colour of each layout character in ``render_mode="rgb_array"``: walls dark, the
+#: vibration zones light to dark by amplitude, the learnable cells blue, the noisy TV
+#: magenta, start and goal green.
+CELL_COLOURS: dict[str, tuple[int, int, int]] = {
+    "#": (40, 40, 40),
+    "S": (150, 220, 150),
+    "G": (30, 160, 60),
+    "s": (235, 235, 235),
+    "m": (190, 190, 160),
+    "l": (140, 130, 90),
+    "p": (110, 160, 230),
+    "T": (220, 60, 200),
+}
+#: Colour of the agent (a square inset in its cell).
+AGENT_COLOUR = (220, 40, 40)
 
 ObsT = TypeVar("ObsT")
 
@@ -62,11 +83,19 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         """The layout in use."""
         return self._layout
 
-    def render(self) -> str | None:
-        """``render_mode="ansi"``: the layout with the agent drawn as ``A``; else None."""
-        if self.render_mode != "ansi":
-            return None
-        return render(self.layout, agent=self.cell, legend=False)
+    def render(self) -> str | NDArray[np.uint8] | None:
+        """The current state in the env's ``render_mode``.
+
+        * ``"ansi"``: the layout as text with the agent drawn as ``A``.
+        * ``"rgb_array"``: a uint8 image of shape ``(height * 16, width * 16, 3)``
+          (:func:`render_rgb`): walls, zones, start, goal and the agent.
+        * ``None``: returns None.
+        """
+        if self.render_mode == "ansi":
+            return render(self.layout, agent=self.cell, legend=False)
+        if self.render_mode == "rgb_array":
+            return render_rgb(self.layout, agent=self.cell)
+        return None
 
 
 class GridSensorEnv(SensorEnv[ObsT], Generic[ObsT]):
@@ -101,6 +130,36 @@ class GridSensorEnv(SensorEnv[ObsT], Generic[ObsT]):
             reward_mode=self.reward_mode,
         )
         return cell, wall_hit, reward, terminated, truncated
+
+
+def render_rgb(
+    layout: Layout, *, agent: Cell | None = None, cell_pixels: int = CELL_PIXELS
+) -> NDArray[np.uint8]:
+    """A uint8 RGB picture of ``layout``, shape ``(height * cell_pixels, width * cell_pixels, 3)``.
+
+    Each cell is filled with :data:`CELL_COLOURS` of its character, with a one-pixel
+    grid line of the wall colour at its top and left edge; the ``agent`` cell (if any)
+    gets an :data:`AGENT_COLOUR` square inset by a quarter of the cell.
+
+    Example:
+        >>> from sgeval.envs.layouts import parse_layout
+        >>> img = render_rgb(parse_layout(["SsG"]), agent=(0, 1))
+        >>> img.shape, img.dtype.name, tuple(int(v) for v in img[8, 24])
+        ((16, 48, 3), 'uint8', (220, 40, 40))
+    """
+    px = check_int("cell_pixels", cell_pixels, minimum=4)
+    colours = np.array([CELL_COLOURS[ch] for ch in layout.chars.ravel()], dtype=np.uint8)
+    cells = colours.reshape(layout.height, layout.width, 3)
+    img = np.repeat(np.repeat(cells, px, axis=0), px, axis=1)
+    img[::px, :] = CELL_COLOURS["#"]
+    img[:, ::px] = CELL_COLOURS["#"]
+    if agent is not None:
+        r, c = agent
+        inset = px // 4
+        img[r * px + inset : (r + 1) * px - inset, c * px + inset : (c + 1) * px - inset] = (
+            AGENT_COLOUR
+        )
+    return img
 
 
 def check_rewards(
@@ -145,6 +204,11 @@ def check_reset_options(options: Any, known: tuple[str, ...]) -> Mapping[str, An
         if key not in known:
             raise ConfigError(f"options has an unknown key {key!r}; known keys: {known}")
     return options
+
+
+def check_reset_seed(seed: Any) -> int | None:
+    """Validate a ``reset(seed=...)`` value: None or an integer >= 0."""
+    return None if seed is None else check_int("seed", seed, minimum=0)
 
 
 def check_max_steps(value: Any) -> int:

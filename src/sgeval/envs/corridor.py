@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sgeval._validation import check_finite_scalar
-from sgeval.envs._base import SensorEnv, check_max_steps, check_reset_options
+from sgeval.envs._base import SensorEnv, check_max_steps, check_reset_options, check_reset_seed
 from sgeval.envs.layouts import CORRIDOR_DEFAULT, GRID_CHARS, Cell, LayoutError, as_layout
 from sgeval.envs.sensors import resolve_amplitudes, vibration_signal
 
@@ -36,7 +36,7 @@ class VibrationCorridor(SensorEnv[np.int64]):
             ``S`` to ``G`` (so a run always reaches the goal).
         step_reward: reward of every action (default 0.0: the 1D experiment only
             records evaluations).
-        render_mode: None or ``"ansi"``.
+        render_mode: None, ``"ansi"`` (text) or ``"rgb_array"`` (a uint8 image).
 
     Spaces:
         action: ``Discrete(1)``, action 0 = right.
@@ -99,8 +99,8 @@ class VibrationCorridor(SensorEnv[np.int64]):
     ) -> tuple[np.int64, dict[str, Any]]:
         """Start a run at ``S``. ``options`` is accepted for the Gymnasium API and must be
         empty or None."""
-        super().reset(seed=seed)
-        check_reset_options(options, ())
+        check_reset_options(options, ())  # validated before reseeding: a rejection changes nothing
+        super().reset(seed=check_reset_seed(seed))
         self.cell = self._layout.start
         self.steps = 0
         self._done = False

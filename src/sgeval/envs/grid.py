@@ -13,6 +13,7 @@ from sgeval.envs._base import (
     GridSensorEnv,
     check_max_steps,
     check_reset_options,
+    check_reset_seed,
     check_rewards,
 )
 from sgeval.envs.layouts import (
@@ -85,7 +86,7 @@ class VibrationGrid(GridSensorEnv[np.int64]):
         amplitudes: overrides of ``{"s": 0.5, "m": 2.5, "l": 9.5}``.
         signal: ``"iid"`` (default) or ``"per_action"``; ambiguity A14.
         period: waveform period in inputs for ``signal="per_action"`` (default 25).
-        render_mode: None or ``"ansi"``.
+        render_mode: None, ``"ansi"`` (text) or ``"rgb_array"`` (a uint8 image).
 
     Spaces:
         action: ``Discrete(4)``: 0 up, 1 right, 2 down, 3 left.
@@ -176,10 +177,12 @@ class VibrationGrid(GridSensorEnv[np.int64]):
             seed: reseeds the sensor RNG and restarts the count at trial 1.
             options: ``{"trial": k}`` starts trial ``k`` instead (``k >= 1``).
         """
-        super().reset(seed=seed)
+        # validated before reseeding: a rejection changes nothing
         opts = check_reset_options(options, ("trial",))
-        if "trial" in opts:
-            self.trial = check_int("options['trial']", opts["trial"], minimum=1)
+        trial = check_int("options['trial']", opts["trial"], minimum=1) if "trial" in opts else None
+        super().reset(seed=check_reset_seed(seed))
+        if trial is not None:
+            self.trial = trial
         elif seed is not None:
             # A seeded reset re-initialises the environment (the Gymnasium convention:
             # seed once, at the start): same seed, same trials, same layouts.

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,6 +45,8 @@ __all__ = [
     "GRID_CHARS",
     "GRID_LAYOUT_A",
     "GRID_LAYOUT_B",
+    "GRID_VARIANT_CORRIDOR_START",
+    "GRID_VARIANT_NEVER_WALL",
     "KNOWN_CHARS",
     "NOISY_TV_CHARS",
     "NOISY_TV_DEFAULT",
@@ -52,7 +54,10 @@ __all__ = [
     "Layout",
     "LayoutError",
     "as_layout",
+    "check_dynamic_pair",
     "distance_map",
+    "dynamic_pair_problems",
+    "generate_dynamic_pair",
     "is_path",
     "parse_layout",
     "path_actions",
@@ -236,19 +241,25 @@ def _find_single(rows: Sequence[str], char: str, what: str, name: str) -> Cell:
 
 def _bfs(rows: Sequence[str], source: Cell) -> NDArray[np.int64]:
     height, width = len(rows), len(rows[0])
-    dist = np.full((height, width), -1, dtype=np.int64)
-    if rows[source[0]][source[1]] == "#":
-        return dist
-    dist[source] = 0
-    queue: deque[Cell] = deque([source])
-    while queue:
-        r, c = queue.popleft()
-        for dr, dc in ACTION_DELTAS:
-            nr, nc = r + dr, c + dc
-            if 0 <= nr < height and 0 <= nc < width and rows[nr][nc] != "#" and dist[nr, nc] < 0:
-                dist[nr, nc] = dist[r, c] + 1
-                queue.append((nr, nc))
-    return dist
+    # Plain lists while searching (numpy item access is slow), one array at the end.
+    dist = [[-1] * width for _ in range(height)]
+    if rows[source[0]][source[1]] != "#":
+        dist[source[0]][source[1]] = 0
+        queue: deque[Cell] = deque([source])
+        while queue:
+            r, c = queue.popleft()
+            d = dist[r][c] + 1
+            for dr, dc in ACTION_DELTAS:
+                nr, nc = r + dr, c + dc
+                if (
+                    0 <= nr < height
+                    and 0 <= nc < width
+                    and rows[nr][nc] != "#"
+                    and dist[nr][nc] < 0
+                ):
+                    dist[nr][nc] = d
+                    queue.append((nr, nc))
+    return np.array(dist, dtype=np.int64).reshape(height, width)
 
 
 def parse_layout(rows: Any, *, name: str = "layout", allowed: str = GRID_CHARS) -> Layout:
@@ -490,6 +501,159 @@ def render(
 
 
 # --------------------------------------------------------------------------------------
+# The constraints of a dynamic pair (paper Sec. 4.2, Table 6; docs/environments.md)
+# --------------------------------------------------------------------------------------
+
+
+def _on_shortest(layout: Layout) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """BFS distances from the start, and the mask of cells on some shortest path."""
+    from_start = _bfs(layout.rows, layout.start)
+    to_goal = _bfs(layout.rows, layout.goal)
+    total = int(from_start[layout.goal])
+    mask = (from_start >= 0) & (to_goal >= 0) & (from_start + to_goal == total)
+    return from_start, mask
+
+
+def _dag_successors(
+    layout: Layout, dist: NDArray[np.int64], mask: NDArray[np.bool_], cell: Cell
+) -> Iterator[Cell]:
+    """The next cells of ``cell`` on shortest paths (4-neighbours one step further)."""
+    for dr, dc in ACTION_DELTAS:
+        nxt = (cell[0] + dr, cell[1] + dc)
+        if layout.in_bounds(nxt) and mask[nxt] and dist[nxt] == dist[cell] + 1:
+            yield nxt
+
+
+def _min_changes_on_shortest(
+    layout: Layout, dist: NDArray[np.int64], mask: NDArray[np.bool_]
+) -> int:
+    """The fewest zone changes along any shortest path (dynamic programming on the DAG)."""
+    best = {layout.start: 0}
+    order = sorted(((int(dist[r, c]), (r, c)) for r, c in zip(*np.nonzero(mask), strict=True)))
+    for _, cell in order:
+        if cell not in best:
+            continue
+        for nxt in _dag_successors(layout, dist, mask, cell):
+            cost = best[cell] + int(layout.vibration[cell] != layout.vibration[nxt])
+            if cost < best.get(nxt, cost + 1):
+                best[nxt] = cost
+    return best[layout.goal]
+
+
+def _open_shortest_path(
+    layout: Layout, other: Layout, dist: NDArray[np.int64], mask: NDArray[np.bool_]
+) -> list[Cell] | None:
+    """A shortest path of ``layout`` whose cells are all free in ``other``, or None."""
+    parent: dict[Cell, Cell | None] = {layout.start: None}
+    queue: deque[Cell] = deque([layout.start])
+    while queue:
+        cell = queue.popleft()
+        if cell == layout.goal:
+            path = [cell]
+            while (prev := parent[path[-1]]) is not None:
+                path.append(prev)
+            return path[::-1]
+        for nxt in _dag_successors(layout, dist, mask, cell):
+            if nxt not in parent and not other.is_wall(nxt):
+                parent[nxt] = cell
+                queue.append(nxt)
+    return None
+
+
+def _reachable_zones(layout: Layout) -> set[str]:
+    dist = _bfs(layout.rows, layout.start)
+    return {str(z) for z in np.unique(layout.vibration[dist >= 0])}
+
+
+def dynamic_pair_problems(a: Layout, b: Layout, *, shortest: int | None = 19) -> list[str]:
+    """Every constraint of a dynamic pair (layout ``a``, then ``b``) that fails, in words.
+
+    The constraints (paper Section 4.2 and Table 6, as ``docs/environments.md`` reads them):
+
+    1. both layouts have the same shape and a wall border on all four sides;
+    2. the three vibration types ``s``, ``m``, ``l`` occur on cells reachable from the
+       start, in each layout;
+    3. ``S`` and ``G`` are in the same cells in both;
+    4. the shortest route has ``shortest`` actions in both (None: equal lengths);
+    5. the zone changes at least twice along **every** shortest route of each layout;
+    6. ``b`` closes every shortest route of ``a`` (each has a cell that is a wall in b);
+    7. ``a`` has no path that is one of ``b``'s shortest routes (each has a wall in a).
+
+    Shortest routes are never enumerated: 5 to 7 are decided on the directed graph of
+    shortest-path moves, so open layouts with many shortest routes cost no more.
+
+    Returns:
+        One message per failed constraint, empty when the pair is valid.
+    """
+    if not isinstance(a, Layout) or not isinstance(b, Layout):
+        raise ConfigError(f"a and b must be Layouts, got {describe(a)} and {describe(b)}")
+    if shortest is not None and (isinstance(shortest, bool) or not isinstance(shortest, int)):
+        raise ConfigError(f"shortest must be an int or None, got {describe(shortest)}")
+    if a.shape != b.shape:
+        return [f"the layouts have different shapes {a.shape} and {b.shape}"]
+    problems: list[str] = []
+    for lay, label in ((a, "a"), (b, "b")):
+        border = lay.rows[0] + lay.rows[-1] + "".join(row[0] + row[-1] for row in lay.rows)
+        if set(border) != {"#"}:
+            problems.append(f"layout {label} ({lay.name!r}) is not walled on all sides")
+        missing = sorted({"s", "m", "l"} - _reachable_zones(lay))
+        if missing:
+            problems.append(
+                f"layout {label} ({lay.name!r}) has no reachable cell of zone(s) {missing}"
+            )
+    if (a.start, a.goal) != (b.start, b.goal):
+        problems.append(
+            f"S and G differ: a has S {a.start}, G {a.goal}; b has S {b.start}, G {b.goal}"
+        )
+        return problems
+    want = a.shortest_path_length if shortest is None else shortest
+    dag = {"a": _on_shortest(a), "b": _on_shortest(b)}
+    for lay, label in ((a, "a"), (b, "b")):
+        if lay.shortest_path_length != want:
+            problems.append(
+                f"layout {label} ({lay.name!r}) has a shortest route of "
+                f"{lay.shortest_path_length} actions, expected {want}"
+            )
+        changes = _min_changes_on_shortest(lay, *dag[label])
+        if changes < 2:
+            problems.append(
+                f"layout {label} ({lay.name!r}) has a shortest route along which the zone "
+                f"changes only {changes} time(s), expected at least 2"
+            )
+    for lay, other, label, what in ((a, b, "a", "b does not close"), (b, a, "b", "a already has")):
+        path = _open_shortest_path(lay, other, *dag[label])
+        if path is not None:
+            problems.append(f"{what} the shortest route {path} of {lay.name!r}")
+    return problems
+
+
+def check_dynamic_pair(a: Layout, b: Layout, *, shortest: int | None = 19) -> None:
+    """Raise unless ``(a, b)`` satisfies every constraint of :func:`dynamic_pair_problems`.
+
+    The same checker validates the default pair, the hand-made variants and every pair of
+    :func:`generate_dynamic_pair`.
+
+    Raises:
+        LayoutError: the message lists every failed constraint.
+    """
+    problems = dynamic_pair_problems(a, b, shortest=shortest)
+    if problems:
+        raise LayoutError(
+            f"({a.name!r}, {b.name!r}) is not a valid dynamic pair: " + "; ".join(problems)
+        )
+
+
+def generate_dynamic_pair(
+    seed: int, *, shape: tuple[int, int] = (12, 13), shortest: int = 19
+) -> tuple[Layout, Layout]:
+    """A random valid dynamic pair: see :func:`sgeval.envs.generate.generate_dynamic_pair`."""
+    # Deferred import: the generator builds on this module.
+    from sgeval.envs.generate import generate_dynamic_pair as generate
+
+    return generate(seed, shape=shape, shortest=shortest)
+
+
+# --------------------------------------------------------------------------------------
 # Default layouts. Designed from the paper's stated constraints before any method was run
 # on them (docs/environments.md); do not edit them to move a result.
 # --------------------------------------------------------------------------------------
@@ -547,4 +711,51 @@ NOISY_TV_DEFAULT: tuple[str, ...] = (
     "#sssppppppp#",
     "#sss#pppppp#",
     "############",
+)
+
+# --------------------------------------------------------------------------------------
+# Hand-made variants of the dynamic pair, each testing one plausible difference from the
+# paper's missing Figure 11 (docs/environments.md). Pairs (layout a rows, layout b rows).
+# --------------------------------------------------------------------------------------
+
+
+def _with_cells(rows: tuple[str, ...], changes: dict[Cell, str]) -> tuple[str, ...]:
+    """``rows`` with the characters of some cells replaced (variants of a layout)."""
+    grid = [list(row) for row in rows]
+    for (r, c), ch in changes.items():
+        grid[r][c] = ch
+    return tuple("".join(row) for row in grid)
+
+
+#: The default pair, except that b's new route (the bottom corridor, row 10, columns 2-8)
+#: is solid wall in a: no dead-end stubs lead to it, so of the seven cells b opens only the
+#: two ends touch a free cell of a (at least one must: docs/environments.md).
+GRID_VARIANT_NEVER_WALL: tuple[tuple[str, ...], tuple[str, ...]] = (
+    _with_cells(GRID_LAYOUT_A, {(10, c): "#" for c in range(2, 9)}),
+    GRID_LAYOUT_B,
+)
+
+#: Layout a of :data:`GRID_VARIANT_CORRIDOR_START`.
+_CORRIDOR_START_A: tuple[str, ...] = (
+    "#############",
+    "#mmmmmSmmmmm#",
+    "#m#########m#",
+    "#m#########m#",
+    "#m#llllll##m#",
+    "#mlllllll##m#",
+    "#m#llllll##m#",
+    "#m#########m#",
+    "#m###sss###m#",
+    "#m###sss###m#",
+    "#mmm#sGsmmmm#",
+    "#############",
+)
+
+#: The start is one corridor cell (top row, centre) between two medium corridors, not a
+#: room; G sits in a small goal room at the bottom centre. a's route goes right and down
+#: (b closes it at row 6, column 11); b's goes left and down (a closes it at row 10,
+#: column 4). A large-vibration hall hangs off the left corridor (door at row 5, column 2).
+GRID_VARIANT_CORRIDOR_START: tuple[tuple[str, ...], tuple[str, ...]] = (
+    _CORRIDOR_START_A,
+    _with_cells(_CORRIDOR_START_A, {(6, 11): "#", (10, 4): "m"}),
 )

@@ -19,6 +19,7 @@ from sgeval.envs._base import (
     GridSensorEnv,
     check_max_steps,
     check_reset_options,
+    check_reset_seed,
     check_rewards,
 )
 from sgeval.envs.layouts import NOISY_TV_CHARS, NOISY_TV_DEFAULT, Cell, as_layout
@@ -65,7 +66,7 @@ class NoisyTVGrid(GridSensorEnv[Any]):
         tv_feature_scale: standard deviation of the TV channels (default 1.0).
         obs_mode: ``"dict"`` (default) ``{"cell": Discrete(h*w), "features": Box}`` or
             ``"cell"`` (plain ``Discrete(h*w)``, for tabular agents).
-        render_mode: None or ``"ansi"``.
+        render_mode: None, ``"ansi"`` (text) or ``"rgb_array"`` (a uint8 image).
 
     Info (reset and step): ``sensor``, ``cell``, ``zone`` (and the same letter under
     ``vibration``), ``at_tv``, ``steps``, ``wall_hit``.
@@ -175,8 +176,8 @@ class NoisyTVGrid(GridSensorEnv[Any]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Start an episode at ``S``; ``options`` must be empty or None."""
-        super().reset(seed=seed)
-        check_reset_options(options, ())
+        check_reset_options(options, ())  # validated before reseeding: a rejection changes nothing
+        super().reset(seed=check_reset_seed(seed))
         self.cell = self._layout.start
         self.steps = 0
         self._clock = 0

@@ -1,6 +1,7 @@
 """Stateful evaluators: one sensor (:class:`SensorEvaluator`) or several
 (:class:`MultiSensorEvaluator`)."""
 
+from sgeval.evaluators.batched import BatchedSensorEvaluator
 from sgeval.evaluators.constants import (
     REGISTER,
     CommonConstants,
@@ -16,6 +17,7 @@ from sgeval.evaluators.sensor import METHODS, Evaluation, SensorEvaluator
 __all__ = [
     "METHODS",
     "REGISTER",
+    "BatchedSensorEvaluator",
     "CommonConstants",
     "Evaluation",
     "MultiSensorEvaluator",

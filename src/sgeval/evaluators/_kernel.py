@@ -31,7 +31,7 @@ S_HAS_P = 9  # 1.0 once a P exists
 N_STATE = 10
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # released: batched evaluators run in threads
 def stream_kernel(
     psis: FloatArray,
     f: FloatArray,
@@ -105,7 +105,7 @@ def stream_kernel(
     return D, mu, delta, dcount, dG
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # released: batched evaluators run in threads
 def ema_continue(E: FloatArray, start: float, has_start: bool, gamma_e: float) -> FloatArray:
     """Eq. 10 with a fixed ``gamma_e``, continued from ``start``; the first
     evaluation of an action starts the average."""

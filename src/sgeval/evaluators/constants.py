@@ -1,7 +1,7 @@
 """Constants of the three evaluation methods, with the paper's defaults (Tables 4, 7, 8).
 
 Each method has a frozen dataclass. Fields that implement an entry of the
-ambiguity register (``docs/equations.md``, A1-A15) say so; their defaults are the
+ambiguity register (``docs/equations.md``, A1-A16) say so; their defaults are the
 readings of ``sge-equations.md``. :data:`REGISTER` lists every register entry
 that lives on these constants, with its alternatives, and
 :func:`apply_reading` switches one (``apply_reading(c, "A1", "additive")``).
@@ -135,6 +135,9 @@ class PrototypeConstants(CommonConstants):
     """Eq. 18: the error magnitude at which fear crosses 0.5."""
     mF: float = 3.0
     """Eq. 18: steepness of the fear sigmoid, > 0."""
+    curiosity_denominator: Literal["2mC^2", "mC"] = "2mC^2"
+    """A16, Eq. 17: divide ``(|D| - pC)^2`` by ``2 mC^2`` (a Gaussian of width ``mC``) or
+    by ``mC``; see :func:`sgeval.formulas.curiosity_prototype`."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -142,6 +145,7 @@ class PrototypeConstants(CommonConstants):
         check_positive("mC", self.mC)
         check_finite_scalar("pF", self.pF)
         check_positive("mF", self.mF)
+        check_choice("curiosity_denominator", self.curiosity_denominator, ("2mC^2", "mC"))
 
 
 @dataclass(frozen=True)
@@ -149,7 +153,7 @@ class ProposedConstants(CommonConstants):
     """The proposed method: curiosity and fear from ``D`` and ``dG``, Eqs. 12-16 (Table 8)."""
 
     b: int = 50
-    """Eq. 12: number of past errors averaged, >= 1."""
+    """Eq. 12: number of past errors averaged, in [1, 1_000_000]."""
     pC1: float = 1.0
     """Eq. 14: centre of the curiosity bump on ``|D|`` (A2)."""
     mC1: float = 1.0
@@ -176,7 +180,7 @@ class ProposedConstants(CommonConstants):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_int("b", self.b, minimum=1)
+        check_int("b", self.b, minimum=1, maximum=1_000_000)
         check_finite_scalar("pC1", self.pC1)
         check_positive("mC1", self.mC1)
         check_finite_scalar("pC2", self.pC2)
@@ -284,6 +288,16 @@ REGISTER: dict[str, RegisterEntry] = {
             "the 'no change' test of Eq. 8",
             "exact",
             {"exact": {"no_change_tolerance": 0.0}, "tol-1e-3": {"no_change_tolerance": 1e-3}},
+        ),
+        RegisterEntry(
+            "A16",
+            "the denominator of Eq. 17, '2 m C 2': 2 mC^2 or mC",
+            "2mC^2",
+            {
+                "2mC^2": {"curiosity_denominator": "2mC^2"},
+                "mC": {"curiosity_denominator": "mC"},
+            },
+            ("prototype",),
         ),
     )
 }

@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, Literal
+import copy
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 
 from sgeval._validation import as_finite_array, check_choice, check_int
-from sgeval.errors import ConfigError, InputError
+from sgeval.errors import ConfigError, InputError, describe
 from sgeval.evaluators.constants import CommonConstants
 from sgeval.evaluators.sensor import Evaluation, SensorEvaluator
 
 __all__ = ["MultiSensorEvaluator", "combine_rewards"]
 
 Combine = Literal["mean", "min"]
+_T = TypeVar("_T")
 
 
 def combine_rewards(rewards: Any, *, combine: Combine = "mean") -> float:
@@ -99,25 +101,44 @@ class MultiSensorEvaluator:
         for s in self.sensors:
             s.reset()
 
+    def _all_or_nothing(self, step: Callable[[], _T]) -> _T:
+        # a sensor that fails after others succeeded: put every sensor back
+        saved = [s.state_dict() for s in self.sensors]
+        try:
+            return step()
+        except Exception:
+            for s, st in zip(self.sensors, saved, strict=True):
+                s.load_state_dict(st)
+            raise
+
     def begin_action(self) -> None:
-        """Begin an action on every sensor."""
-        for s in self.sensors:
-            s.begin_action()
+        """Begin an action on every sensor (on none if one of them refuses)."""
+
+        def begin_all() -> None:
+            for s in self.sensors:
+                s.begin_action()
+
+        self._all_or_nothing(begin_all)
 
     def observe(self, psi: Any) -> list[Evaluation]:
         """Evaluate one input vector, shape ``(n_sensors,)``; nothing changes if it is rejected."""
         x = self._check(psi, 1)
-        return [s.observe(float(v)) for s, v in zip(self.sensors, x, strict=True)]
+        return self._all_or_nothing(
+            lambda: [s.observe(float(v)) for s, v in zip(self.sensors, x, strict=True)]
+        )
 
     def end_action(self) -> float:
         """Close the action on every sensor and return the combined reward."""
-        rewards = [s.end_action() for s in self.sensors]
+        rewards = self._all_or_nothing(lambda: [s.end_action() for s in self.sensors])
         return combine_rewards(rewards, combine=self.combine)  # type: ignore[arg-type]
 
     def evaluate_action(self, psis: Any) -> tuple[float, list[Evaluation]]:
-        """Evaluate one action, ``psis`` of shape ``(n_sensors, n_inputs)``."""
+        """Evaluate one action, ``psis`` of shape ``(n_sensors, n_inputs)``; nothing
+        changes if it is rejected (every row is checked before any is evaluated)."""
         x = self._check(psis, 2)
-        results = [s.evaluate_action(row) for s, row in zip(self.sensors, x, strict=True)]
+        results = self._all_or_nothing(
+            lambda: [s.evaluate_action(row) for s, row in zip(self.sensors, x, strict=True)]
+        )
         rewards = np.array([r for r, _ in results])
         return combine_rewards(rewards, combine=self.combine), [rec for _, rec in results]  # type: ignore[arg-type]
 
@@ -134,9 +155,28 @@ class MultiSensorEvaluator:
         """The state of every sensor."""
         return {"sensors": [s.state_dict() for s in self.sensors]}
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`."""
-        if len(state.get("sensors", ())) != self.n_sensors:
-            raise ConfigError(f"state_dict must hold {self.n_sensors} sensors")
-        for s, st in zip(self.sensors, state["sensors"], strict=True):
-            s.load_state_dict(st)
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict`: every sensor's state is validated and loaded into a
+        copy first, and the sensors are replaced only when all of them loaded.
+
+        Raises:
+            ConfigError: naming the sensor and key; nothing changes.
+        """
+        if not isinstance(state, Mapping) or set(state) != {"sensors"}:
+            raise ConfigError(
+                f"state_dict must be a dict with the one key 'sensors', got {describe(state)}"
+            )
+        states = state["sensors"]
+        if not isinstance(states, Sequence) or isinstance(states, str | bytes):
+            raise ConfigError(f"state_dict['sensors'] must be a list, got {describe(states)}")
+        if len(states) != self.n_sensors:
+            raise ConfigError(
+                f"state_dict['sensors'] must hold {self.n_sensors} sensors, got {len(states)}"
+            )
+        candidates = [copy.deepcopy(s) for s in self.sensors]
+        for i, (c, st) in enumerate(zip(candidates, states, strict=True)):
+            try:
+                c.load_state_dict(st)
+            except ConfigError as exc:
+                raise ConfigError(f"state_dict['sensors'][{i}]: {exc}") from exc
+        self.sensors = candidates

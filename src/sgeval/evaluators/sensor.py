@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sgeval import formulas as F
-from sgeval._validation import as_finite_array, check_choice
+from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_inputs
 from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, describe
 from sgeval.evaluators import _kernel as K
+from sgeval.evaluators._checks import check_evaluator_state
 from sgeval.evaluators.constants import (
     CommonConstants,
     PreviousConstants,
@@ -146,34 +148,61 @@ class SensorEvaluator:
             "predictor": pred.state_dict() if has_sd else copy.deepcopy(pred),
         }
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a :meth:`state_dict` taken from an evaluator of the same method and constants."""
-        if state.get("method") != self.method:
-            raise ConfigError(
-                f"state_dict method must be {self.method!r}, got {state.get('method')!r}"
-            )
-        if state.get("constants") != self.constants.to_dict():
-            raise ConfigError("state_dict constants differ from this evaluator's constants")
-        vector = np.asarray(state["state"], dtype=np.float64)
-        if vector.shape != (K.N_STATE,):
-            raise ConfigError(
-                f"state_dict state must have shape ({K.N_STATE},), got {vector.shape}"
-            )
-        window = np.asarray(state["window"], dtype=np.float64)
-        if window.shape != self._window.shape:
-            raise ConfigError(f"state_dict window must have shape {self._window.shape}")
-        self._state = vector.copy()
-        self._window = window.copy()
-        self._in_action = bool(state["in_action"])
-        self._sum_E = float(state["sum_E"])
-        self._mu_E = float(state["mu_E"])
-        self._n_actions = int(state["n_actions"])
-        pred_state = state["predictor"]
-        loader = getattr(self.predictor, "load_state_dict", None)
-        if isinstance(pred_state, dict) and callable(loader):
-            loader(pred_state)
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore a :meth:`state_dict` taken from an evaluator of the same method and constants.
+
+        The whole dict is validated first (keys, types, shapes, ranges, the ring-buffer
+        indices against the window size) and the predictor's state is loaded into a
+        copy; the evaluator changes only when everything is valid.
+
+        Raises:
+            ConfigError: naming the first invalid key; the evaluator is unchanged.
+        """
+        new = check_evaluator_state(
+            state, method=self.method, constants=self.constants, b=self._b, predictor=self.predictor
+        )
+        (
+            self._state,
+            self._window,
+            self._in_action,
+            self._sum_E,
+            self._mu_E,
+            self._n_actions,
+            self.predictor,
+        ) = new
+
+    def _snapshot(self) -> tuple[Any, ...]:
+        pred = self.predictor
+        if callable(getattr(pred, "state_dict", None)) and callable(
+            getattr(pred, "load_state_dict", None)
+        ):
+            saved: tuple[str, Any] = ("state", pred.state_dict())
         else:
-            self.predictor = copy.deepcopy(pred_state)
+            saved = ("object", copy.deepcopy(pred))
+        return (
+            self._state.copy(),
+            self._window.copy(),
+            self._in_action,
+            self._sum_E,
+            self._mu_E,
+            self._n_actions,
+            saved,
+        )
+
+    def _restore(self, snap: tuple[Any, ...]) -> None:
+        (
+            self._state,
+            self._window,
+            self._in_action,
+            self._sum_E,
+            self._mu_E,
+            self._n_actions,
+            (kind, saved),
+        ) = snap
+        if kind == "state":
+            self.predictor.load_state_dict(saved)
+        else:
+            self.predictor = saved
 
     # -- lifecycle -------------------------------------------------------------
     def begin_action(self) -> None:
@@ -196,14 +225,21 @@ class SensorEvaluator:
 
         Raises:
             LifecycleError: outside an action.
-            InputError: ``psi`` is not a finite real scalar (nothing changes).
+            InputError: ``psi`` is not a finite real scalar within ``+-MAX_INPUT``
+                (``1e100``), or the predictor's forecast is not (a :class:`PredictorError`);
+                nothing changes.
         """
         if not self._in_action:
             raise LifecycleError("observe() called outside an action; call begin_action() first")
         x = _scalar_input(psi)
-        f = np.array([float(self.predictor.predict_next())])
-        rec = self._process(x, f)
-        self.predictor.update(float(x[0]))
+        snap = self._snapshot()
+        try:
+            f = np.array([_forecast(self.predictor.predict_next())])
+            rec = self._process(x, f)
+            self.predictor.update(float(x[0]))
+        except Exception:
+            self._restore(snap)  # a failed input changes nothing
+            raise
         return Evaluation(*(float(v[0]) for v in rec))
 
     def end_action(self) -> float:
@@ -228,25 +264,32 @@ class SensorEvaluator:
 
         Returns:
             ``(R, records)``: the reward and an :class:`Evaluation` of arrays of shape ``(n,)``.
+
+        Raises:
+            InputError: ``psis`` is not a non-empty 1-D array of finite numbers within
+                ``+-MAX_INPUT`` (``1e100``), or a forecast is not (:class:`PredictorError`);
+                the evaluator is then exactly as it was.
         """
-        x = as_finite_array("psis", psis, ndim=1)
-        if x.shape[0] == 0:
-            raise InputError("psis must hold at least one input, got shape (0,)")
+        x = _action_inputs(psis)
+        if self._in_action:
+            raise LifecycleError("begin_action() called while an action is open; end it first")
+        snap = self._snapshot()
         self.begin_action()
         try:
             f = predict_sequence(self.predictor, x)
             rec = self._process(x, f)
         except BaseException:
-            self._in_action = False
+            self._restore(snap)  # a rejected action changes nothing
             raise
         return self.end_action(), rec
 
     # -- the evaluation --------------------------------------------------------
     def _process(self, x: FloatArray, f: FloatArray) -> Evaluation:
-        if not np.all(np.isfinite(f)):
-            bad = f[~np.isfinite(f)][0]
+        if not float(np.max(np.abs(f))) <= MAX_INPUT:  # NaN fails too
+            bad = f[~(np.abs(f) <= MAX_INPUT)][0]
             raise PredictorError(
-                f"predictor {self.predictor!r} forecast {bad!r}, not a finite number"
+                f"predictor {self.predictor!r} forecast {bad!r}, not a finite number "
+                f"within +-{MAX_INPUT:g}"
             )
         c = self.constants
         proposed = isinstance(c, ProposedConstants)
@@ -273,7 +316,7 @@ class SensorEvaluator:
             EP = F.predictability(D, S=c.S)
             EC = EF = np.full_like(D, np.nan)
         elif isinstance(c, PrototypeConstants):
-            EC = F.curiosity_prototype(D, pC=c.pC, mC=c.mC)
+            EC = F.curiosity_prototype(D, pC=c.pC, mC=c.mC, denominator=c.curiosity_denominator)
             EF = F.fear_prototype(D, pF=c.pF, mF=c.mF)
             EP = F.predictability_from_curiosity_fear(EC, EF)
         else:
@@ -305,6 +348,25 @@ class SensorEvaluator:
 
 
 def _scalar_input(psi: Any) -> FloatArray:
-    if psi is None or isinstance(psi, bool | np.bool_) or np.ndim(psi) != 0:
+    try:
+        scalar = np.ndim(psi) == 0
+    except (TypeError, ValueError, OverflowError):
+        scalar = False
+    if psi is None or isinstance(psi, bool | np.bool_) or not scalar:
         raise InputError(f"psi must be a real scalar, got {describe(psi)}")
-    return as_finite_array("psi", np.reshape(np.asarray(psi), (1,)), ndim=1)
+    return as_bounded_array("psi", np.reshape(np.asarray(psi), (1,)), bound=MAX_INPUT)
+
+
+def _action_inputs(psis: Any) -> FloatArray:
+    x = check_inputs("psis", psis)
+    if x.shape[0] == 0:
+        raise InputError("psis must hold at least one input, got shape (0,)")
+    return x
+
+
+def _forecast(value: Any) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise PredictorError(f"predictor forecast {describe(value)}, not a number") from exc
+    return out

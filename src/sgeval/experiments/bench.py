@@ -70,6 +70,7 @@ from sgeval.experiments.runner import (
     package_versions,
     run_resumable,
 )
+from sgeval.experiments.store import stop_pool, worker_init
 from sgeval.experiments.units import UnitResult
 
 __all__ = [
@@ -476,13 +477,18 @@ def _map_units(
             on_done(run_bench_unit(unit, progress=progress))
         return
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx)
+    pool = ProcessPoolExecutor(
+        max_workers=min(jobs, len(pending)),
+        mp_context=ctx,
+        initializer=worker_init,
+        initargs=(os.getpid(),),
+    )
     try:
         futures = [pool.submit(run_bench_unit, unit) for unit in pending]
         for fut in as_completed(futures):
             on_done(fut.result())
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_pool(pool)  # terminate the workers now: their units would be thrown away
         raise
     pool.shutdown()
 
@@ -675,6 +681,9 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     _add_common(vg, 5)
     vg.add_argument("--trials", type=positive_int, help="trials per unit (default 800)")
     vg.add_argument("--switch-after", type=positive_int, help="trials on layout a (default 400)")
+    from sgeval.experiments.bench_minigrid import add_minigrid_parser
+
+    add_minigrid_parser(bsub)
     return bench
 
 
@@ -707,6 +716,10 @@ def _format_summary(summary: Mapping[str, Any]) -> str:
 def run_bench_command(args: argparse.Namespace) -> int:
     """Run what :func:`add_bench_parser` parsed; returns the exit status (2 on a
     configuration error, printed as one line)."""
+    if args.benchmark == "minigrid":
+        from sgeval.experiments.bench_minigrid import run_minigrid_command
+
+        return run_minigrid_command(args)
     try:
         cfg = bench_config_from_args(args)
         result = run_benchmark(cfg, args.out, jobs=args.jobs, progress=not args.no_progress)

@@ -27,7 +27,12 @@ from sgeval._validation import (
 )
 from sgeval.errors import ConfigError, describe
 from sgeval.evaluators import METHODS
-from sgeval.experiments.readings import OPTION_REGISTER, check_readings
+from sgeval.experiments.readings import (
+    AXES,
+    OPTION_REGISTER,
+    canonical_reading,
+    check_readings,
+)
 from sgeval.predictors import PREDICTORS
 
 __all__ = [
@@ -329,6 +334,13 @@ class Table9Config(ExperimentConfig):
     layouts: tuple[tuple[str, ...], ...] | None = None
     """The layouts as lists of row strings, all of one shape; None is the environment's
     default ``[a, b]``."""
+    layout: str | None = None
+    """The layout pair by name: ``"default"``, ``"seed-K"`` (the pair of
+    :func:`sgeval.envs.layouts.generate_dynamic_pair` for seed K; a bare ``"K"`` or int
+    means the same), ``"variant-never-wall"`` or ``"variant-corridor-start"``
+    (``docs/environments.md``). When set, ``layouts`` holds that pair's rows: filled in
+    when None, else it must equal them, so ``config.json`` records both the name and the
+    rows. None (the default): ``layouts`` is used as given."""
     max_steps: int = 100
     """Actions per trial before truncation (the paper: 100), >= 1."""
     alpha: float = 0.3
@@ -390,6 +402,19 @@ class Table9Config(ExperimentConfig):
             from sgeval.envs.grid import parse_layout_list
 
             parse_layout_list([list(lay) for lay in norm])  # names the bad layout, row, column
+        if self.layout is not None:
+            from sgeval.envs.generate import canonical_pair_name, dynamic_pair
+
+            _set(self, "layout", canonical_pair_name(self.layout))
+            rows = tuple(lay.rows for lay in dynamic_pair(self.layout))
+            if self.layouts is None:
+                _set(self, "layouts", rows)
+            elif self.layouts != rows:
+                raise ConfigError(
+                    f"layouts do not match layout {self.layout!r}: give one of them, or "
+                    f"layouts=None to take the rows of {self.layout!r} (a config written "
+                    f"by another version of the generator keeps its rows with layout=None)"
+                )
 
     @property
     def seed_list(self) -> tuple[int, ...]:
@@ -465,14 +490,16 @@ class SweepConfig(_ConfigBase):
             names = tuple(names)
             if len(set(names)) != len(names):
                 raise ConfigError(f"grid[{rid!r}] repeats a reading: {names!r}")
-            for name in names:
-                check_readings("grid", {rid: name})
+            names = tuple(canonical_reading(rid, name) for name in names)  # "3" -> "seed-3"
+            if len(set(names)) != len(names):
+                raise ConfigError(f"grid[{rid!r}] repeats a reading: {names!r}")
             if any(rid == r for r, _ in norm):
                 raise ConfigError(f"grid names register id {rid!r} twice")
-            if rid in OPTION_REGISTER and self.experiment not in OPTION_REGISTER[rid].experiments:
+            entry = OPTION_REGISTER.get(rid) or AXES.get(rid)
+            if entry is not None and self.experiment not in entry.experiments:
                 raise ConfigError(
                     f"grid[{rid!r}] does not apply to experiment {self.experiment!r} "
-                    f"(it applies to {OPTION_REGISTER[rid].experiments})"
+                    f"(it applies to {entry.experiments})"
                 )
             norm.append((str(rid), names))
         _set(self, "grid", tuple(norm))

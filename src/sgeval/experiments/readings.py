@@ -15,18 +15,21 @@ command line with ``--reading NAME``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
+from sgeval.envs.generate import NAMED_PAIRS, canonical_pair_name
 from sgeval.errors import ConfigError, describe
 from sgeval.evaluators import REGISTER
 
 __all__ = [
+    "AXES",
     "OPTION_REGISTER",
     "READINGS",
     "OptionEntry",
     "all_register_ids",
+    "canonical_reading",
     "check_readings",
     "describe_register",
     "resolve_preset",
@@ -48,6 +51,11 @@ class OptionEntry:
     """Reading name -> the config field values it sets."""
     experiments: tuple[str, ...] = ("table5", "table9")
     """Experiments whose configs carry these fields (others are left unchanged)."""
+    canonical: Callable[[str], str] | None = None
+    """For an open-ended axis (:data:`AXES`): maps any accepted reading name to its
+    canonical name, raising :class:`ConfigError` otherwise; None: only ``readings``."""
+    field_name: str = ""
+    """For an open-ended axis: the config field that receives the canonical name."""
 
 
 OPTION_REGISTER: dict[str, OptionEntry] = {
@@ -117,6 +125,22 @@ OPTION_REGISTER: dict[str, OptionEntry] = {
     )
 }
 
+#: Sweep axes that are not ambiguities of the paper (``sgeval sweep --grid layout=...``).
+#: ``layout``: the Table 9 layout pair, ``default``, a hand-made variant, or ``seed-K`` /
+#: ``K`` (``generate_dynamic_pair(K)``); it sets ``Table9Config.layout`` (and refills
+#: ``layouts`` with the pair's rows).
+AXES: dict[str, OptionEntry] = {
+    "layout": OptionEntry(
+        "layout",
+        "the dynamic grid pair (not an ambiguity): default, a variant, or seed-K",
+        "default",
+        {name: {"layout": name, "layouts": None} for name in NAMED_PAIRS},
+        ("table9",),
+        canonical=canonical_pair_name,
+        field_name="layout",
+    )
+}
+
 #: Named reading presets: name -> {register id: reading name}. ``"literal"`` is the
 #: reading of ``sge-equations.md`` (every default), and the default of every command.
 READINGS: dict[str, dict[str, str]] = {"literal": {}}
@@ -131,7 +155,19 @@ def all_register_ids() -> tuple[str, ...]:
 def _readings_of(register_id: str) -> dict[str, dict[str, Any]]:
     if register_id in REGISTER:
         return REGISTER[register_id].readings
+    if register_id in AXES:
+        return AXES[register_id].readings
     return OPTION_REGISTER[register_id].readings
+
+
+def canonical_reading(register_id: str, reading: Any) -> str:
+    """The canonical name of a reading (an axis such as ``layout`` maps ``"3"`` to
+    ``"seed-3"``; a register reading is returned as is).
+
+    Raises:
+        ConfigError: an unknown id, or a reading the id does not accept.
+    """
+    return check_readings("grid", {register_id: reading})[register_id]
 
 
 def check_readings(name: str, readings: Any, *, constants_only: bool = False) -> dict[str, str]:
@@ -149,9 +185,16 @@ def check_readings(name: str, readings: Any, *, constants_only: bool = False) ->
         raise ConfigError(
             f"{name} must be a mapping of register id -> reading, got {describe(readings)}"
         )
-    known = tuple(REGISTER) if constants_only else all_register_ids()
+    known = tuple(REGISTER) if constants_only else (*all_register_ids(), *AXES)
     out: dict[str, str] = {}
     for rid, reading in readings.items():
+        axis = AXES.get(rid)
+        if axis is not None and axis.canonical is not None and not constants_only:
+            try:
+                out[str(rid)] = axis.canonical(reading)
+            except ConfigError as exc:
+                raise ConfigError(f"{name}[{rid!r}]: {exc}") from exc
+            continue
         if rid not in known:
             hint = ""
             if constants_only and rid in OPTION_REGISTER:
@@ -205,6 +248,10 @@ def with_readings(config: _Cfg, readings: Mapping[str, str]) -> _Cfg:
     for rid, reading in checked.items():
         if rid in REGISTER:
             constants[rid] = reading
+        elif rid in AXES:
+            if experiment in AXES[rid].experiments:
+                # ``layouts`` None: the config refills it with the named pair's rows.
+                changes.update({AXES[rid].field_name: reading, "layouts": None})
         elif experiment in OPTION_REGISTER[rid].experiments:
             changes.update(OPTION_REGISTER[rid].readings[reading])
     return config.replace(readings=constants, **changes)  # type: ignore[attr-defined]
@@ -224,5 +271,8 @@ def describe_register() -> str:
             question, default, names = o.question, o.default, list(o.readings)
         lines.append(f"{rid:<4} {question} [{where}]")
         lines.append(f"     default {default!r}; readings: {', '.join(names)}")
+    for axis in AXES.values():
+        lines.append(f"{axis.id} {axis.question} [config of {'/'.join(axis.experiments)}]")
+        lines.append(f"     default {axis.default!r}; values: {', '.join(axis.readings)}, seed-K")
     lines.append("presets (--reading): " + ", ".join(READINGS))
     return "\n".join(lines)

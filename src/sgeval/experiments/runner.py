@@ -10,15 +10,19 @@ CLI do that.
 Folder layout::
 
     out_dir/
-      config.json        the config, the units and their derived seeds, package versions,
-                         the git commit (null when unavailable)
-      units/*.npz        one file per finished unit (resume reads them)
+      config.json        the config, the units and their derived seeds, and provenance: the
+                         code (commit, dirty flag, hash of the diff), package versions, and
+                         one entry per session (argv, start and end times, wall time, CPUs)
+      units/*.npz        one file per finished unit, with its unit id, seeds, the config's
+                         hash and a checksum of its arrays (resume checks them all)
+      rejected/          unit files that failed those checks, moved aside and run again
       trials.csv         one row per trial (Table 9) or per corridor walk (Table 5)
       inputs.csv.gz      Table 5: one row per sensor input
       actions.csv.gz     Table 5 always; Table 9 with ``record_actions``
       summary.json       {"table5": {method: {vibration: {"mean", "std"}}}} or
                          {"table9": {method: {"total_actions_mean", "total_actions_std",
-                         "total_actions_per_seed"}}}; sweeps: {"sweep": {...}}
+                         "total_actions_per_seed"}}}; sweeps: {"sweep": {...}}; plus
+                         "built_from": [{"unit_id", "arrays_sha256"}] of every unit used
       sweep.csv, sweep.md  sweeps only
 
 Standard deviations: Table 5's are over inputs with ddof = 0 (the spread of the
@@ -28,21 +32,16 @@ deviation of repetitions), ``null`` with a single seed.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import gzip
 import io
-import json
 import multiprocessing
 import os
-import platform
-import subprocess
-import threading
+import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +53,25 @@ from sgeval._validation import check_choice, check_int
 from sgeval.errors import ConfigError, describe
 from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
 from sgeval.experiments.paper import VIBRATIONS
+from sgeval.experiments.store import (
+    UNIT_FORMAT,
+    UnitMismatchError,
+    atomic_write,
+    check_unit,
+    code_state,
+    config_hash,
+    json_bytes,
+    move_aside,
+    package_versions,
+    read_config_json,
+    read_unit,
+    stop_pool,
+    sweep_temporaries,
+    unit_checksum,
+    utc_now,
+    worker_init,
+    write_unit,
+)
 from sgeval.experiments.tables import sweep_markdown, sweep_rows
 from sgeval.experiments.units import (
     Unit,
@@ -143,84 +161,23 @@ def _kind(config: Any) -> str:
     )
 
 
-# -- provenance ---------------------------------------------------------------------------
-_PACKAGES = ("numpy", "scipy", "scikit-learn", "numba", "gymnasium", "tqdm", "matplotlib", "sgeval")
-
-
-def package_versions(extra: Iterable[str] = ()) -> dict[str, str | None]:
-    """Installed versions of the packages a run depends on (None when not installed)."""
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in (*_PACKAGES, *extra):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
+# -- files ----------------------------------------------------------------------------------
+# The benchmark (sgeval.experiments.bench) shares these through the old names.
+_atomic_write = atomic_write
+_json_bytes = json_bytes
 
 
 def _git_commit() -> str | None:
-    try:
-        proc = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=False,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    text = proc.stdout.strip()
-    return text if proc.returncode == 0 and text else None
-
-
-# -- files ----------------------------------------------------------------------------------
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".tmp-{path.name}-{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def _json_bytes(obj: Any) -> bytes:
-    return (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode()
-
-
-def _save_unit(units_dir: Path, result: UnitResult) -> None:
-    arrays: dict[str, Any] = {}
-    for tname, cols in result.tables.items():
-        for col, arr in cols.items():
-            arrays[f"{tname}.{col}"] = arr
-    meta = {
-        "unit_id": result.unit_id,
-        "experiment": result.experiment,
-        "method": result.method,
-        "seed": result.seed,
-        "options": [list(kv) for kv in result.options],
-        "columns": {t: list(c) for t, c in result.tables.items()},
-        "meta": result.meta,
-    }
-    arrays["__meta__"] = np.array(json.dumps(meta))
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    _atomic_write(units_dir / f"{result.unit_id}.npz", buf.getvalue())
+    commit = code_state()["commit"]
+    return None if commit is None else str(commit)
 
 
 def _load_unit(path: Path) -> UnitResult:
-    with np.load(path, allow_pickle=False) as data:
-        meta = json.loads(str(data["__meta__"]))
-        tables = {t: {c: data[f"{t}.{c}"] for c in cols} for t, cols in meta["columns"].items()}
-    return UnitResult(
-        meta["unit_id"],
-        meta["experiment"],
-        meta["method"],
-        int(meta["seed"]),
-        tuple((str(k), str(v)) for k, v in meta["options"]),
-        tables,
-        meta["meta"],
-    )
+    """Read one unit file (no check against a run; see :func:`run_resumable`)."""
+    try:
+        return read_unit(path)[0]
+    except UnitMismatchError as exc:
+        raise ConfigError(f"unit file {str(path)!r} cannot be used: {exc}") from exc
 
 
 def _cell(v: Any) -> str:
@@ -318,21 +275,6 @@ def summarize(config: AnyConfig, results: Sequence[UnitResult]) -> dict[str, Any
 
 
 # -- execution ------------------------------------------------------------------------------
-def _watch_parent(parent: int) -> None:
-    """Pool worker initializer: exit when the parent process dies.
-
-    A parent killed with SIGKILL cannot stop its workers, and a worker blocked on the
-    pool's queue would wait for ever; a daemon thread notices the re-parenting instead.
-    """
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="sgeval-parent-watch", daemon=True).start()
-
-
 def _run_local(
     pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
 ) -> None:
@@ -346,7 +288,7 @@ def _run_local(
     pool = ProcessPoolExecutor(
         max_workers=min(jobs, len(pending)),
         mp_context=ctx,
-        initializer=_watch_parent,
+        initializer=worker_init,
         initargs=(os.getpid(),),
     )
     try:
@@ -356,10 +298,7 @@ def _run_local(
     except BaseException:
         # Interrupted (or a unit failed): stop the workers now rather than letting them
         # finish their units; finished units are already on disk.
-        pool.shutdown(wait=False, cancel_futures=True)
-        workers = getattr(pool, "_processes", None) or {}
-        for proc in list(workers.values()):
-            proc.terminate()
+        stop_pool(pool)
         raise
     pool.shutdown()
 
@@ -391,17 +330,67 @@ def _run_ray(
             ray.shutdown()
 
 
-def _prepare(out: Path, header: dict[str, Any], record: dict[str, Any]) -> None:
+def _code_label(code: Mapping[str, Any]) -> str:
+    commit = code.get("commit")
+    if commit is None:
+        return "an unknown commit"
+    label = f"commit {str(commit)[:12]}"
+    if code.get("dirty"):
+        label += f" with uncommitted changes (diff {str(code.get('diff_sha256'))[:12]})"
+    return label
+
+
+def _check_code(out: Path, old: Mapping[str, Any], now: Mapping[str, Any], allow: bool) -> None:
+    sessions = old.get("sessions")
+    last = old.get("code")
+    if isinstance(sessions, list) and sessions and isinstance(sessions[-1], dict):
+        last = sessions[-1].get("code", last)
+    if not isinstance(last, dict):  # a folder from before provenance: its commit only
+        last = {"commit": old.get("git_commit"), "dirty": None, "diff_sha256": None}
+    keys = ("commit", "dirty", "diff_sha256")
+    same = all(last.get(k) == now.get(k) for k in keys)
+    if same or allow:
+        return
+    raise ConfigError(
+        f"out_dir {str(out)!r} was last run with {_code_label(last)}, but this is "
+        f"{_code_label(now)}; resuming would mix results of two code versions. Pass "
+        "--allow-code-change (allow_code_change=True) to resume anyway (it is recorded), "
+        "or use another out_dir"
+    )
+
+
+def _session(allow_code_change: bool | None) -> dict[str, Any]:
+    session: dict[str, Any] = {
+        "started_at": utc_now(),
+        "argv": list(sys.argv),
+        "code": code_state(),
+        "cpu_count": os.cpu_count(),
+        "usable_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+    }
+    if allow_code_change is not None:
+        session["allow_code_change"] = allow_code_change
+    return session
+
+
+def _prepare(
+    out: Path,
+    header: dict[str, Any],
+    record: dict[str, Any],
+    *,
+    allow_code_change: bool | None = None,
+) -> dict[str, Any]:
+    """Create or check the folder's ``config.json`` and record this session in it.
+
+    ``allow_code_change`` None skips the code check (the benchmark's folders);
+    False refuses a folder last run with other code, True records the change.
+    Returns the content written.
+    """
     path = out / "config.json"
+    session = _session(allow_code_change)
     if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise ConfigError(
-                f"out_dir {str(out)!r} has an unreadable config.json ({exc})"
-            ) from exc
+        old = read_config_json(out)
         if old.get("experiment") != header["experiment"] or old.get("config") != header["config"]:
-            old_cfg = old.get("config") if isinstance(old.get("config"), dict) else {}
+            old_cfg = old["config"]
             diff = sorted(
                 k
                 for k in set(old_cfg) | set(header["config"])
@@ -413,8 +402,36 @@ def _prepare(out: Path, header: dict[str, Any], record: dict[str, Any]) -> None:
                 f"out_dir {str(out)!r} holds a run of a different configuration "
                 f"(differs in {diff}); use another out_dir or remove it"
             )
-        return
-    _atomic_write(path, _json_bytes({**header, **record}))
+        if allow_code_change is not None:
+            _check_code(out, old, session["code"], allow_code_change)
+        content = dict(old)
+        sessions = content.get("sessions")
+        content["sessions"] = [*(sessions if isinstance(sessions, list) else []), session]
+    else:
+        content = {
+            **header,
+            **record,
+            "unit_format": UNIT_FORMAT,
+            "code": session["code"],
+            "argv": session["argv"],
+            "started_at": session["started_at"],
+            "cpu_count": session["cpu_count"],
+            "sessions": [session],
+        }
+    atomic_write(path, json_bytes(content))
+    return content
+
+
+def _finish(out: Path, content: dict[str, Any], wall_time_s: float, n_run: int) -> None:
+    """Record the end of this session in ``config.json``."""
+    session = content["sessions"][-1]
+    session.update(ended_at=utc_now(), wall_time_s=round(wall_time_s, 3), n_run=n_run)
+    content.update(ended_at=session["ended_at"], wall_time_s=session["wall_time_s"])
+    atomic_write(out / "config.json", json_bytes(content))
+
+
+def _unit_seeds(unit: Any) -> dict[str, int]:
+    return {"seed": int(unit.seed)}
 
 
 def run_resumable(
@@ -423,34 +440,61 @@ def run_resumable(
     run_pending: Callable[[list[Any], Callable[[UnitResult], None]], None],
     *,
     progress: bool,
+    seeds_of: Callable[[Any], dict[str, int]] = _unit_seeds,
 ) -> tuple[dict[str, UnitResult], int]:
     """Resume a run folder: load the units already finished in ``units_dir``, run the
     others through ``run_pending(pending, on_done)`` and save each atomically as it ends.
 
+    Every unit file found is checked (:func:`sgeval.experiments.store.check_unit`)
+    against the folder's ``config.json``: one that is unreadable, holds another unit,
+    was written for another config or does not match its checksums is moved into
+    ``rejected/`` (with a one-line warning) and its unit is run again. Temporary
+    files left by a killed run are removed first.
+
     Args:
-        units: objects with a ``unit_id``, in run order.
-        units_dir: the folder of finished units (``<unit_id>.npz``).
+        units: objects with a ``unit_id``, ``method`` and ``seed`` (and optionally
+            ``options``), in run order.
+        units_dir: the folder of finished units (``<unit_id>.npz``) inside the run folder.
         run_pending: runs the pending units, calling ``on_done(result)`` for each.
         progress: show a progress bar over units.
+        seeds_of: the seeds a unit's file must record (default ``{"seed": unit.seed}``).
 
     Returns:
         ``(done, n_skipped)``: unit id -> result for every unit, and how many were found
         finished.
     """
-    for stale in units_dir.glob(".tmp-*"):  # a write interrupted by a kill
-        stale.unlink(missing_ok=True)
+    out = units_dir.parent
+    sweep_temporaries(units_dir, out)
+    header = read_config_json(out) if (out / "config.json").exists() else None
+    config_sha = config_hash(header) if header is not None else None
+    legacy = header is None or header.get("unit_format") != UNIT_FORMAT
+    by_id = {u.unit_id: u for u in units}
     done: dict[str, UnitResult] = {}
     for unit in units:
         path = units_dir / f"{unit.unit_id}.npz"
-        if path.exists():
-            with contextlib.suppress(OSError, ValueError, KeyError):  # unreadable: run again
-                done[unit.unit_id] = _load_unit(path)
+        if not path.exists():
+            continue
+        try:
+            result, _checksum = check_unit(
+                path,
+                unit_id=unit.unit_id,
+                method=unit.method,
+                options=tuple(getattr(unit, "options", ())),
+                seeds=seeds_of(unit),
+                config_sha=config_sha,
+                accept_legacy=legacy,
+            )
+        except UnitMismatchError as exc:
+            move_aside(path, str(exc))
+            continue
+        done[unit.unit_id] = result
     pending = [u for u in units if u.unit_id not in done]
     n_skipped = len(units) - len(pending)
     bar = tqdm(total=len(units), initial=n_skipped, desc="units", disable=not progress)
 
     def on_done(result: UnitResult) -> None:
-        _save_unit(units_dir, result)
+        unit = by_id[result.unit_id]
+        write_unit(units_dir, result, config_sha=config_sha, seeds=seeds_of(unit))
         done[result.unit_id] = result
         bar.update(1)
 
@@ -462,6 +506,30 @@ def run_resumable(
     return done, n_skipped
 
 
+def built_from(units: Sequence[Any], results: Sequence[UnitResult]) -> list[dict[str, str]]:
+    """The ``summary.json`` record of the units a summary was built from."""
+    return [
+        {"unit_id": u.unit_id, "arrays_sha256": unit_checksum(r)}
+        for u, r in zip(units, results, strict=True)
+    ]
+
+
+def _runner_seeds(unit: Unit) -> dict[str, int]:
+    env_seed, agent_seed = unit_seeds(unit.seed)
+    return {"seed": int(unit.seed), "env_seed": env_seed, "agent_seed": agent_seed}
+
+
+def _run_folder(out_dir: Any) -> Path:
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"out_dir {str(out)!r} is a file, not a folder")
+    try:
+        (out / "units").mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as exc:
+        raise ConfigError(f"out_dir {str(out)!r} cannot be a folder: {exc.strerror}") from exc
+    return out
+
+
 def run_experiment(
     config: AnyConfig,
     out_dir: str | os.PathLike[str],
@@ -470,6 +538,7 @@ def run_experiment(
     backend: str = "local",
     address: str | None = None,
     progress: bool = True,
+    allow_code_change: bool = False,
 ) -> ExperimentResult:
     """Run (or resume) an experiment or a sweep and write its folder.
 
@@ -484,6 +553,13 @@ def run_experiment(
         address: Ray cluster address (``"auto"``, ``"ray://host:10001"``); None starts a
             local Ray instance with ``num_cpus=jobs``. Only with ``backend="ray"``.
         progress: show tqdm bars (over units, and over trials when ``jobs == 1`` locally).
+        allow_code_change: resume a folder last run with another commit or other
+            uncommitted changes (refused by default, so one folder never silently mixes
+            results of two code versions); the session records it.
+
+    Every unit file found on resume is checked against this run (unit id, seeds, the
+    config's hash, the checksum of its arrays); a file that fails is moved into
+    ``rejected/`` with a one-line warning and its unit is run again.
 
     With ``jobs > 1`` the local workers are started with the ``spawn`` method, so a
     script that calls this function must do so under ``if __name__ == "__main__":``.
@@ -496,8 +572,11 @@ def run_experiment(
         of completion and number of interruptions.
 
     Raises:
-        ConfigError: a bad argument, a folder holding a different config, or a predictor
-            that cannot be built.
+        ConfigError: a bad argument, a folder holding a different config or an
+            unreadable ``config.json``, a folder last run with other code (see
+            ``allow_code_change``), or a predictor that cannot be built.
+        OSError: a file cannot be written (a full disk, say), naming the path and the
+            cause; no temporary file is left and the run resumes once the cause is gone.
     """
     kind = _kind(config)
     jobs = check_int("jobs", jobs, minimum=1)
@@ -508,14 +587,15 @@ def run_experiment(
         )
     if not isinstance(progress, bool):
         raise ConfigError(f"progress must be a bool, got {describe(progress)}")
+    if not isinstance(allow_code_change, bool):
+        raise ConfigError(f"allow_code_change must be a bool, got {describe(allow_code_change)}")
     start = time.perf_counter()
     units = make_units(config)
     for unit in {u.config: u for u in units}.values():  # fail fast, before any worker starts
         make_evaluator(unit.config, unit.method)
 
-    out = Path(out_dir)
+    out = _run_folder(out_dir)
     units_dir = out / "units"
-    units_dir.mkdir(parents=True, exist_ok=True)
     header = {"experiment": kind, "config": config.to_dict()}
     record = {
         "units": [
@@ -534,7 +614,7 @@ def run_experiment(
         "versions": package_versions(("ray",) if backend == "ray" else ()),
         "git_commit": _git_commit(),
     }
-    _prepare(out, header, record)
+    content = _prepare(out, header, record, allow_code_change=allow_code_change)
 
     def run_pending(pending: list[Any], on_done: Callable[[UnitResult], None]) -> None:
         if backend == "ray":
@@ -542,7 +622,9 @@ def run_experiment(
         else:
             _run_local(pending, jobs, progress, on_done)
 
-    done, n_skipped = run_resumable(units, units_dir, run_pending, progress=progress)
+    done, n_skipped = run_resumable(
+        units, units_dir, run_pending, progress=progress, seeds_of=_runner_seeds
+    )
     results = tuple(done[u.unit_id] for u in units)
     summary = summarize(config, results)
     files = {"config": out / "config.json", "units": units_dir}
@@ -554,7 +636,9 @@ def run_experiment(
     for name, fname, gz in writes:
         _atomic_write(out / fname, _csv_bytes(_concat(results, name), gz=gz))
         files[name] = out / fname
-    _atomic_write(out / "summary.json", _json_bytes(summary))
+    _atomic_write(
+        out / "summary.json", _json_bytes({**summary, "built_from": built_from(units, results)})
+    )
     files["summary"] = out / "summary.json"
     if isinstance(config, SweepConfig):
         rows = sweep_rows(summary["sweep"])
@@ -563,6 +647,7 @@ def run_experiment(
         _atomic_write(out / "sweep.md", (sweep_markdown(rows) + "\n").encode())
         files["sweep_csv"] = out / "sweep.csv"
         files["sweep_md"] = out / "sweep.md"
+    _finish(out, content, time.perf_counter() - start, len(units) - n_skipped)
     return ExperimentResult(
         config=config,
         out_dir=out,
@@ -580,16 +665,14 @@ def load_experiment(out_dir: str | os.PathLike[str]) -> ExperimentResult:
     """Read a finished run folder back (no unit is run, nothing is written).
 
     Raises:
-        ConfigError: no ``config.json``, or some units are not finished (resume the run
-            with :func:`run_experiment` first).
+        ConfigError: no readable ``config.json``, or some units are not finished or fail
+            their checks (resume the run with :func:`run_experiment` first: it replaces
+            them).
     """
     out = Path(out_dir)
-    path = out / "config.json"
-    if not path.exists():
-        raise ConfigError(f"out_dir {str(out)!r} has no config.json: not a run folder")
     from sgeval.experiments.config import config_from_dict
 
-    header = json.loads(path.read_text())
+    header = read_config_json(out)
     config = config_from_dict(header["experiment"], header["config"])
     units = make_units(config)
     missing = [u.unit_id for u in units if not (out / "units" / f"{u.unit_id}.npz").exists()]
@@ -598,7 +681,28 @@ def load_experiment(out_dir: str | os.PathLike[str]) -> ExperimentResult:
             f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
             "run the experiment again on this folder to finish them"
         )
-    results = tuple(_load_unit(out / "units" / f"{u.unit_id}.npz") for u in units)
+    config_sha = config_hash(header)
+    legacy = header.get("unit_format") != UNIT_FORMAT
+    loaded = []
+    for u in units:
+        path = out / "units" / f"{u.unit_id}.npz"
+        try:
+            result, _ = check_unit(
+                path,
+                unit_id=u.unit_id,
+                method=u.method,
+                options=u.options,
+                seeds=_runner_seeds(u),
+                config_sha=config_sha,
+                accept_legacy=legacy,
+            )
+        except UnitMismatchError as exc:
+            raise ConfigError(
+                f"unit file {str(path)!r} cannot be used: {exc}; run the experiment again "
+                "on this folder to replace it"
+            ) from exc
+        loaded.append(result)
+    results = tuple(loaded)
     names = {
         "config": "config.json",
         "units": "units",

@@ -3,10 +3,17 @@
 Every function is pure and vectorised: it takes scalars or arrays that
 broadcast and returns a float64 array (a 0-d array for scalar input). None of
 them emits an overflow or invalid-value warning for finite input.
+
+Data arguments must be finite real numbers whose shapes broadcast; anything else
+raises :class:`~sgeval.errors.InputError` naming the argument. The functions that
+accumulate (Eqs. 2, 3 and 10 over a sequence) also require ``|x| <= MAX_DATA``
+(``1e150``, see :mod:`sgeval._validation`), so that no sum can reach ``inf - inf``.
+No function returns NaN for valid input.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -14,6 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit
 
 from sgeval._validation import (
+    MAX_DATA,
+    as_bounded_array,
+    broadcast_shape,
     check_choice,
     check_finite_scalar,
     check_interval,
@@ -40,8 +50,8 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 
-def _f64(x: ArrayLike) -> FloatArray:
-    return np.asarray(x, dtype=np.float64)
+def _f64(x: ArrayLike, name: str, *, min_ndim: int = 0, bound: float = math.inf) -> FloatArray:
+    return as_bounded_array(name, x, min_ndim=min_ndim, bound=bound)
 
 
 def magnitude(
@@ -79,7 +89,8 @@ def magnitude(
     max_value = check_finite_scalar("max_value", max_value)
     N = check_positive("N", N)
     check_choice("form", form, ("divide", "multiply"))
-    mu_a, delta_a = _f64(mu), _f64(delta)
+    mu_a, delta_a = _f64(mu, "mu"), _f64(delta, "delta")
+    broadcast_shape(mu=mu_a, delta=delta_a)
     if np.any(delta_a > max_value):
         raise ConfigError(
             f"max_value must not be below delta, got max_value={max_value!r} and delta up to "
@@ -115,7 +126,9 @@ def action_mean(psis: ArrayLike, *, absolute: bool = True) -> FloatArray:
         >>> action_mean([1.0, -3.0]).tolist()
         [1.0, 2.0]
     """
-    x = _f64(psis)
+    x = _f64(psis, "psis", min_ndim=1, bound=MAX_DATA)
+    if not isinstance(absolute, bool | np.bool_):
+        raise ConfigError(f"absolute must be a bool, got {absolute!r:.80}")
     if absolute:
         x = np.abs(x)
     count = np.arange(1, x.shape[-1] + 1, dtype=np.float64)
@@ -132,7 +145,8 @@ def habituation_step(delta_prev: ArrayLike, mu: ArrayLike, *, beta: float = 0.00
         3.0
     """
     beta = check_probability("beta", beta)
-    d, m = _f64(delta_prev), _f64(mu)
+    d, m = _f64(delta_prev, "delta_prev", bound=MAX_DATA), _f64(mu, "mu", bound=MAX_DATA)
+    broadcast_shape(delta_prev=d, mu=m)
     with np.errstate(over="ignore", invalid="ignore"):
         return np.asarray(d + beta * (m - d), dtype=np.float64)
 
@@ -146,9 +160,12 @@ def habituation(mu: ArrayLike, *, delta0: float = 5.0, beta: float = 0.001) -> F
         [3.0, 2.0]
     """
     beta = check_probability("beta", beta)
-    out = np.empty(np.shape(mu), dtype=np.float64)
-    d = float(delta0)
-    for j, m in enumerate(_f64(mu)):
+    mu_a = _f64(mu, "mu", min_ndim=1, bound=MAX_DATA)
+    if mu_a.ndim != 1:
+        raise InputError(f"mu must have shape (n,), got shape {mu_a.shape}")
+    out = np.empty(mu_a.shape, dtype=np.float64)
+    d = float(_f64(check_finite_scalar("delta0", delta0), "delta0", bound=MAX_DATA))
+    for j, m in enumerate(mu_a):
         d = d + beta * (float(m) - d)
         out[j] = d
     return out
@@ -168,7 +185,7 @@ def predictability(D: ArrayLike, *, S: float = 20.0) -> FloatArray:
         0.367879
     """
     S = check_positive("S", S)
-    d = _f64(D)
+    d = _f64(D, "D")
     with np.errstate(over="ignore"):
         return np.asarray(np.exp(-(d * d) / S), dtype=np.float64)
 
@@ -180,8 +197,10 @@ def prediction_error(psi: ArrayLike, f: ArrayLike) -> FloatArray:
         >>> float(prediction_error(1.5, 0.5))
         1.0
     """
+    p, fa = _f64(psi, "psi"), _f64(f, "f")
+    broadcast_shape(psi=p, f=fa)
     with np.errstate(over="ignore", invalid="ignore"):
-        return np.asarray(_f64(psi) - _f64(f), dtype=np.float64)
+        return np.asarray(p - fa, dtype=np.float64)
 
 
 def time_variation(d: ArrayLike, *, k: float = 250.0) -> FloatArray:
@@ -196,7 +215,7 @@ def time_variation(d: ArrayLike, *, k: float = 250.0) -> FloatArray:
         1.0
     """
     k = check_positive("k", k)
-    arr = _f64(d)
+    arr = _f64(d, "d")
     if np.any(arr < 0):
         raise InputError(f"d must be >= 0, got a value {float(np.min(arr))!r}")
     with np.errstate(over="ignore", under="ignore"):
@@ -223,9 +242,10 @@ def no_change_count_step(
     """
     gamma_t = check_probability("gamma_t", gamma_t)
     tolerance = check_positive("tolerance", tolerance, allow_zero=True)
-    d = _f64(d_prev)
+    d, p_prev, p = _f64(d_prev, "d_prev"), _f64(psi_prev, "psi_prev"), _f64(psi, "psi")
+    broadcast_shape(d_prev=d, psi_prev=p_prev, psi=p)
     with np.errstate(over="ignore", invalid="ignore"):
-        same = np.abs(_f64(psi) - _f64(psi_prev)) <= tolerance
+        same = np.abs(p - p_prev) <= tolerance
     return np.asarray(np.where(same, d + 1.0, gamma_t * d), dtype=np.float64)
 
 
@@ -236,7 +256,13 @@ def integrate(ES: ArrayLike, EP: ArrayLike, ET: ArrayLike) -> FloatArray:
         >>> float(integrate(1.0, 0.125, 1.0))
         0.5
     """
-    return np.asarray(np.cbrt(_f64(ES) * _f64(EP) * _f64(ET)), dtype=np.float64)
+    es, ep, et = _f64(ES, "ES"), _f64(EP, "EP"), _f64(ET, "ET")
+    broadcast_shape(ES=es, EP=ep, ET=et)
+    with np.errstate(over="ignore", invalid="ignore"):
+        prod = es * ep * et
+        # inf * 0 from two huge factors and a zero: the product is 0
+        prod = np.where(np.isnan(prod), 0.0, prod)
+    return np.asarray(np.cbrt(prod), dtype=np.float64)
 
 
 def evaluation_mean_step(mu_E: ArrayLike, E: ArrayLike, *, gamma_e: float) -> FloatArray:
@@ -247,7 +273,9 @@ def evaluation_mean_step(mu_E: ArrayLike, E: ArrayLike, *, gamma_e: float) -> Fl
         0.75
     """
     gamma_e = check_probability("gamma_e", gamma_e)
-    return np.asarray((1.0 - gamma_e) * _f64(mu_E) + gamma_e * _f64(E), dtype=np.float64)
+    m, e = _f64(mu_E, "mu_E"), _f64(E, "E")
+    broadcast_shape(mu_E=m, E=e)
+    return np.asarray((1.0 - gamma_e) * m + gamma_e * e, dtype=np.float64)
 
 
 def evaluation_mean(E: ArrayLike, *, gamma_e: float | None = None) -> FloatArray:
@@ -261,7 +289,9 @@ def evaluation_mean(E: ArrayLike, *, gamma_e: float | None = None) -> FloatArray
         >>> evaluation_mean([1.0, 0.0, 0.5]).tolist()
         [1.0, 0.5, 0.5]
     """
-    e = _f64(E)
+    e = _f64(E, "E", min_ndim=1, bound=MAX_DATA)
+    if e.ndim != 1:
+        raise InputError(f"E must have shape (n,), got shape {e.shape}")
     if gamma_e is None:
         return action_mean(e, absolute=False)
     gamma_e = check_interval("gamma_e", gamma_e, 0.0, 1.0, low_open=True)
@@ -280,4 +310,6 @@ def reward(mu_E: ArrayLike) -> FloatArray:
         >>> float(reward(0.75))
         0.5
     """
-    return np.asarray(2.0 * _f64(mu_E) - 1.0, dtype=np.float64)
+    m = _f64(mu_E, "mu_E")
+    with np.errstate(over="ignore"):  # inf at worst, for huge finite input
+        return np.asarray(2.0 * m - 1.0, dtype=np.float64)

@@ -1,17 +1,32 @@
 """Equations of the proposed method: curiosity and fear from the prediction error
 and its trend, Eqs. 12-16.
 
-All functions are pure and vectorised and emit no warnings for finite input.
+All functions are pure and vectorised and emit no warnings for finite input. Data
+arguments are validated as in :mod:`sgeval.formulas.base` (finite and broadcastable,
+and within ``+-MAX_DATA`` for the weighted mean of Eq. 12; else
+:class:`~sgeval.errors.InputError`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sgeval._validation import check_choice, check_interval, check_positive, check_probability
+from sgeval._validation import (
+    MAX_DATA,
+    as_bounded_array,
+    broadcast_shape,
+    check_choice,
+    check_finite_scalar,
+    check_int,
+    check_interval,
+    check_positive,
+    check_probability,
+)
+from sgeval.errors import InputError
 
 __all__ = [
     "average_prediction_error",
@@ -26,6 +41,9 @@ FloatArray = NDArray[np.float64]
 WeightScheme = Literal["linear", "exponential"]
 FearForm = Literal["multiplicative", "additive", "literal"]
 
+#: Longest error window :func:`error_weights` builds (the paper's ``b`` is 50).
+MAX_WINDOW = 1_000_000
+
 
 def error_weights(m: int, *, scheme: WeightScheme = "linear", decay: float = 0.9) -> FloatArray:
     """Weights ``w_1..w_m`` of Eq. 12, oldest error first, newest weighted most.
@@ -39,6 +57,7 @@ def error_weights(m: int, *, scheme: WeightScheme = "linear", decay: float = 0.9
         >>> error_weights(3, scheme="exponential", decay=0.5).tolist()
         [0.25, 0.5, 1.0]
     """
+    m = check_int("m", m, minimum=1, maximum=MAX_WINDOW)
     check_choice("scheme", scheme, ("linear", "exponential"))
     if scheme == "linear":
         return np.arange(1, m + 1, dtype=np.float64)
@@ -63,7 +82,9 @@ def average_prediction_error(
         >>> float(average_prediction_error([0.0, 3.0]))
         2.0
     """
-    e = np.asarray(errors, dtype=np.float64)
+    e = as_bounded_array("errors", errors, min_ndim=1, bound=MAX_DATA)
+    if e.shape[-1] == 0:
+        raise InputError(f"errors must hold at least one error on the last axis, got {e.shape}")
     w = error_weights(e.shape[-1], scheme=scheme, decay=decay)
     with np.errstate(over="ignore", invalid="ignore"):
         return np.asarray((e * w).sum(axis=-1) / w.sum(), dtype=np.float64)
@@ -76,8 +97,14 @@ def prediction_error_change(P: ArrayLike, P_prev: ArrayLike) -> FloatArray:
         >>> float(prediction_error_change(0.5, 0.25))
         0.25
     """
+    p, q = _data("P", P), _data("P_prev", P_prev)
+    broadcast_shape(P=p, P_prev=q)
     with np.errstate(over="ignore", invalid="ignore"):
-        return np.asarray(np.asarray(P, np.float64) - np.asarray(P_prev, np.float64))
+        return np.asarray(p - q)
+
+
+def _data(name: str, value: ArrayLike) -> FloatArray:
+    return as_bounded_array(name, value, bound=math.inf)
 
 
 def _bump(x: FloatArray, centre: float, width: float) -> FloatArray:
@@ -111,10 +138,14 @@ def curiosity(
         >>> round(float(curiosity(0.0, 0.0, pC1=1, mC1=1, pC2=1, mC2=1)), 2)
         0.61
     """
+    pC1 = check_finite_scalar("pC1", pC1)
     mC1 = check_positive("mC1", mC1)
+    pC2 = check_finite_scalar("pC2", pC2)
     mC2 = check_positive("mC2", mC2)
-    a = _bump(np.abs(np.asarray(D, np.float64)), float(pC1), mC1)
-    b = _bump(np.abs(np.asarray(dG, np.float64)), float(pC2), mC2)
+    d, g = _data("D", D), _data("dG", dG)
+    broadcast_shape(D=d, dG=g)
+    a = _bump(np.abs(d), pC1, mC1)
+    b = _bump(np.abs(g), pC2, mC2)
     return np.asarray(0.5 * a + 0.5 * b, dtype=np.float64)
 
 
@@ -155,8 +186,8 @@ def fear(
     mF1 = check_positive("mF1", mF1)
     mF2 = check_positive("mF2", mF2)
     check_choice("form", form, ("multiplicative", "additive", "literal"))
-    d = np.asarray(D, np.float64)
-    g = np.asarray(dG, np.float64)
+    d, g = _data("D", D), _data("dG", dG)
+    broadcast_shape(D=d, dG=g)
     with np.errstate(over="ignore", under="ignore", invalid="ignore"):
         diff2 = (d - g) ** 2
         sum2 = (d + g) ** 2
@@ -179,4 +210,7 @@ def predictability_from_curiosity_fear(EC: ArrayLike, EF: ArrayLike) -> FloatArr
         >>> float(predictability_from_curiosity_fear(1.0, 0.5))
         0.75
     """
-    return np.asarray(0.5 * (np.asarray(EC, np.float64) + np.asarray(EF, np.float64)))
+    c, f = _data("EC", EC), _data("EF", EF)
+    broadcast_shape(EC=c, EF=f)
+    with np.errstate(over="ignore"):  # inf at worst, for huge finite input
+        return np.asarray(0.5 * (c + f))

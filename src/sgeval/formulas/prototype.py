@@ -3,31 +3,58 @@ from the magnitude of the prediction error alone (no trend)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit
 
-from sgeval._validation import check_finite_scalar, check_positive
+from sgeval._validation import (
+    as_bounded_array,
+    check_choice,
+    check_finite_scalar,
+    check_positive,
+)
 
-__all__ = ["curiosity_prototype", "fear_prototype"]
+__all__ = ["CURIOSITY_DENOMINATORS", "curiosity_prototype", "fear_prototype"]
 
 FloatArray = NDArray[np.float64]
 
+#: Readings of the denominator of Eq. 17 (ambiguity A16).
+CURIOSITY_DENOMINATORS = ("2mC^2", "mC")
 
-def curiosity_prototype(D: ArrayLike, *, pC: float = 1.0, mC: float = 1.0) -> FloatArray:
+
+def curiosity_prototype(
+    D: ArrayLike, *, pC: float = 1.0, mC: float = 1.0, denominator: str = "2mC^2"
+) -> FloatArray:
     """Eq. 17: ``EC = exp(-(|D| - pC)^2 / (2 mC^2))`` in [0, 1].
+
+    Args:
+        D: signed prediction error, any shape.
+        pC: the error magnitude at which curiosity peaks.
+        mC: width (> 0).
+        denominator: ambiguity A16, the extracted text's "2 m C 2". ``"2mC^2"``
+            (default) divides by ``2 mC^2``, a Gaussian of standard deviation ``mC``;
+            ``"mC"`` divides by ``mC`` itself.
 
     Example:
         >>> float(curiosity_prototype(1.0))
         1.0
         >>> round(float(curiosity_prototype(0.0)), 3)
         0.607
+        >>> round(float(curiosity_prototype(0.0, denominator="mC")), 3)
+        0.368
     """
     pC = check_finite_scalar("pC", pC)
     mC = check_positive("mC", mC)
+    check_choice("denominator", denominator, CURIOSITY_DENOMINATORS)
+    d = as_bounded_array("D", D, bound=math.inf)
     with np.errstate(over="ignore", under="ignore"):
-        z = (np.abs(np.asarray(D, np.float64)) - pC) / mC
-        return np.asarray(np.exp(-0.5 * z * z), dtype=np.float64)
+        if denominator == "2mC^2":
+            z = (np.abs(d) - pC) / mC
+            return np.asarray(np.exp(-0.5 * z * z), dtype=np.float64)
+        u = np.abs(d) - pC
+        return np.asarray(np.exp(-(u * u) / mC), dtype=np.float64)
 
 
 def fear_prototype(D: ArrayLike, *, pF: float = 2.0, mF: float = 3.0) -> FloatArray:
@@ -42,5 +69,5 @@ def fear_prototype(D: ArrayLike, *, pF: float = 2.0, mF: float = 3.0) -> FloatAr
     pF = check_finite_scalar("pF", pF)
     mF = check_positive("mF", mF)
     with np.errstate(over="ignore"):
-        x = mF * (np.abs(np.asarray(D, np.float64)) - pF)
+        x = mF * (np.abs(as_bounded_array("D", D, bound=math.inf)) - pF)
     return np.asarray(expit(-x), dtype=np.float64)

@@ -31,19 +31,13 @@ read after shrinking) by logging the bound changes and replaying them, in the
 same order, the first time shrinking runs.  Both give the same floating-point
 operations as libsvm, in the same order.
 
-:func:`warm_solve` (engine ``"fast"``) solves the same dual with the same
-stopping rule (maximal violating pair below ``tol``), warm-started from the
-previous forecast's multipliers, without shrinking, in double precision, with
-a vectorisable ``exp`` (relative error 3e-13; values below 1e-200 stored as 0,
-which keeps subnormal numbers out of the arithmetic) and with
-``f = K (alpha - alpha*)`` kept from one forecast to the next while the kernel
-is unchanged (fixed gamma).  With time features the kernel matrix is Toeplitz,
-so both engines evaluate ``n`` exponentials instead of ``n^2 / 2`` when gamma
-changes.  The exact engine also evaluates its float32 kernel with the
-vectorised :func:`exp_fast` (within 1 ulp of the C library's ``exp``) and
-falls back to ``math.exp`` for the few values whose float32 rounding the
-difference could change (:func:`_exp_row_f32`), so its kernel equals
-libsvm's bit for bit.
+The ``"fast"`` engine lives in :mod:`._smo_fast` and shares the state layout
+and the helpers here.  With time features the kernel matrix is Toeplitz, so both
+engines evaluate ``n`` exponentials instead of ``n^2 / 2`` when gamma changes.
+The exact engine evaluates its float32 kernel with the vectorised
+:func:`exp_fast` (within 1 ulp of the C library's ``exp``) and falls back to
+``math.exp`` for the few values whose float32 rounding the difference could
+change (:func:`_exp_row_f32`), so its kernel equals libsvm's bit for bit.
 
 State shared with :mod:`sgeval.predictors.svr` (one predictor's state is a few
 preallocated arrays, so the per-input loop never touches Python objects):
@@ -78,19 +72,24 @@ __all__ = [
     "I_HLEN",
     "I_N",
     "I_NP",
+    "SNAP",
+    "TAU",
     "dot_fma",
     "exp_fast",
     "exp_fast_array",
+    "exp_reduce",
+    "fallback_mean",
+    "fma",
     "forecast_exact",
-    "forecast_fast",
+    "is_toeplitz",
     "libsvm_solve",
     "np_mean",
     "np_sum",
     "np_var",
     "push_input",
+    "query_point",
     "run_exact",
-    "run_fast",
-    "warm_solve",
+    "scale_gamma",
 ]
 
 I_N = 0  # inputs seen since reset
@@ -107,7 +106,6 @@ LOWER = 0
 UPPER = 1
 FREE = 2
 SNAP = 1e-12  # fast engine: relative distance to a bound that counts as the bound
-_SHRINK_EVERY = 10  # fast engine: iterations between two shrinking passes
 
 
 # --------------------------------------------------------------------------- arithmetic
@@ -162,7 +160,7 @@ def _float_to_bits_intrinsic(typingctx: Any, v: Any) -> Any:
 
 
 @njit(cache=True, inline="always")
-def _fma(a: float, b: float, c: float) -> float:
+def fma(a: float, b: float, c: float) -> float:
     """``a * b + c`` with one rounding."""
     return _fma_intrinsic(a, b, c)  # type: ignore[call-arg]
 
@@ -190,7 +188,7 @@ def dot_fma(a: Any, b: Any) -> float:
     """
     s = 0.0
     for i in range(a.shape[0]):
-        s = _fma(a[i], b[i], s)
+        s = fma(a[i], b[i], s)
     return s
 
 
@@ -202,15 +200,17 @@ _ROUND_SHIFT_BITS = 0x4338000000000000  # its bit pattern
 
 
 @njit(cache=True, inline="always")
-def _exp_reduce(x: float) -> tuple[float, float]:
+def exp_reduce(x: float) -> tuple[float, float]:
     """``x = k ln2 + r`` with ``|r| <= ln2 / 2``; returns ``(r, 2^k)``.  ``x`` is clamped
     to ``[-708, 708]``; ``k`` is rounded by adding 1.5 * 2^52, and ``2^k`` is built
-    from its bits, so no float-to-int conversion blocks vectorisation."""
+    from its bits, so no float-to-int conversion blocks vectorisation.  Never compile it
+    (or a caller that inlines it) with ``fastmath`` including ``reassoc``: LLVM then
+    folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the result silently becomes 2^k."""
     x = -708.0 if x < -708.0 else x
     x = 708.0 if x > 708.0 else x
     shifted = x * _LOG2E + _ROUND_SHIFT
     kf = shifted - _ROUND_SHIFT
-    r = _fma(-kf, _LN2_LO, _fma(-kf, _LN2_HI, x))
+    r = fma(-kf, _LN2_LO, fma(-kf, _LN2_HI, x))
     k = _float_to_bits(shifted) - _ROUND_SHIFT_BITS
     return r, _bits_to_float((k + 1023) << 52)
 
@@ -219,43 +219,25 @@ def _exp_reduce(x: float) -> tuple[float, float]:
 def exp_fast(x: float) -> float:
     """``exp(x)`` without a library call, so loops of it vectorise.
 
-    Range reduction (:func:`_exp_reduce`) and a degree-13 Taylor polynomial in
+    Range reduction (:func:`exp_reduce`) and a degree-13 Taylor polynomial in
     Horner form with fused multiply-adds; relative error about 2e-16 (within
     2 ulp of the C library) on ``[-708, 708]``.
     """
-    r, scale = _exp_reduce(x)
+    r, scale = exp_reduce(x)
     p = 1.0 / 6227020800.0
-    p = _fma(p, r, 1.0 / 479001600.0)
-    p = _fma(p, r, 1.0 / 39916800.0)
-    p = _fma(p, r, 1.0 / 3628800.0)
-    p = _fma(p, r, 1.0 / 362880.0)
-    p = _fma(p, r, 1.0 / 40320.0)
-    p = _fma(p, r, 1.0 / 5040.0)
-    p = _fma(p, r, 1.0 / 720.0)
-    p = _fma(p, r, 1.0 / 120.0)
-    p = _fma(p, r, 1.0 / 24.0)
-    p = _fma(p, r, 1.0 / 6.0)
-    p = _fma(p, r, 0.5)
-    p = _fma(p, r, 1.0)
-    p = _fma(p, r, 1.0)
-    return p * scale
-
-
-@njit(cache=True, inline="always")
-def _exp_coarse(x: float) -> float:
-    """``exp(x)`` to a relative 3e-13 (degree-10 polynomial), for the fast engine."""
-    r, scale = _exp_reduce(x)
-    p = 1.0 / 3628800.0
-    p = _fma(p, r, 1.0 / 362880.0)
-    p = _fma(p, r, 1.0 / 40320.0)
-    p = _fma(p, r, 1.0 / 5040.0)
-    p = _fma(p, r, 1.0 / 720.0)
-    p = _fma(p, r, 1.0 / 120.0)
-    p = _fma(p, r, 1.0 / 24.0)
-    p = _fma(p, r, 1.0 / 6.0)
-    p = _fma(p, r, 0.5)
-    p = _fma(p, r, 1.0)
-    p = _fma(p, r, 1.0)
+    p = fma(p, r, 1.0 / 479001600.0)
+    p = fma(p, r, 1.0 / 39916800.0)
+    p = fma(p, r, 1.0 / 3628800.0)
+    p = fma(p, r, 1.0 / 362880.0)
+    p = fma(p, r, 1.0 / 40320.0)
+    p = fma(p, r, 1.0 / 5040.0)
+    p = fma(p, r, 1.0 / 720.0)
+    p = fma(p, r, 1.0 / 120.0)
+    p = fma(p, r, 1.0 / 24.0)
+    p = fma(p, r, 1.0 / 6.0)
+    p = fma(p, r, 0.5)
+    p = fma(p, r, 1.0)
+    p = fma(p, r, 1.0)
     return p * scale
 
 
@@ -448,7 +430,7 @@ def push_input(
 
 
 @njit(cache=True, error_model="numpy")
-def _scale_gamma(PX: Any, npairs: int, tmp: Any, tmp2: Any) -> float:
+def scale_gamma(PX: Any, npairs: int, tmp: Any, tmp2: Any) -> float:
     """scikit-learn's ``gamma="scale"``: ``1 / (d * X.var())``, or 1 if the variance is 0
     (or so small that the quotient overflows)."""
     d = PX.shape[1]
@@ -505,7 +487,7 @@ def _exp_row_f32(row_d: Any, row_k: Any, m: int, gamma: float) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _toeplitz(PX: Any, n: int, time_features: bool) -> bool:
+def is_toeplitz(PX: Any, n: int, time_features: bool) -> bool:
     """With time features the squared distances are exactly ``(s - t)^2`` (integers far
     below 2^53), so the kernel matrix is Toeplitz: ``n`` exp evaluations suffice."""
     return time_features and n > 0 and PX[n - 1, 0] < 2.0**25
@@ -539,7 +521,7 @@ def _kernel_exact(
     ``gamma`` are computed (one per input when gamma is fixed); ``e`` (>= n,) is scratch."""
     if fl[F_KGAMMA] != gamma:  # also true for the initial NaN
         fl[F_KGAMMA] = gamma
-        if _toeplitz(PX, n, time_features):
+        if is_toeplitz(PX, n, time_features):
             _exp_row_f32(D[0], e, n, gamma)  # D[0, k] = k^2 = D[s, s + k]
             _fill_toeplitz(K, e, n)
         else:
@@ -563,69 +545,8 @@ def _kernel_exact(
         kvalid[s] = 1
 
 
-_TINY = 1e-200  # fast engine: kernel values below this are stored as 0
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _kval(x: float) -> float:
-    """Fast-engine kernel value ``exp(x)``, flushed to 0 below 1e-200: such entries carry
-    no information, and their products with small multipliers would be subnormal
-    numbers, whose arithmetic is about a hundred times slower."""
-    v = _exp_coarse(x)
-    return v if v > _TINY else 0.0
-
-
 @njit(cache=True, error_model="numpy")
-def _kernel_fast(
-    ints: Any,
-    fl: Any,
-    PX: Any,
-    D: Any,
-    K: Any,
-    qdiag: Any,
-    kvalid: Any,
-    n: int,
-    gamma: float,
-    time_features: bool,
-    e: Any,
-) -> None:
-    """Kernel rows for the fast engine (double precision, :func:`_kval`)."""
-    if fl[F_KGAMMA] != gamma:
-        fl[F_KGAMMA] = gamma
-        ints[I_FV] = 0
-        if _toeplitz(PX, n, time_features):
-            row_d = D[0]
-            for t in range(n):
-                e[t] = _kval(-gamma * row_d[t])
-            _fill_toeplitz(K, e, n)
-        else:
-            for s in range(n):
-                row_d = D[s]
-                row_k = K[s]
-                for t in range(s + 1):
-                    row_k[t] = _kval(-gamma * row_d[t])
-            for s in range(n):
-                for t in range(s):
-                    K[t, s] = K[s, t]
-        for s in range(n):
-            qdiag[s] = K[s, s]
-            kvalid[s] = 1
-        return
-    for s in range(n):
-        if kvalid[s] == 1:
-            continue
-        row_d = D[s]
-        row_k = K[s]
-        for t in range(n):
-            row_k[t] = _kval(-gamma * row_d[t])
-        for t in range(n):
-            K[t, s] = row_k[t]
-        qdiag[s] = K[s, s]
-        kvalid[s] = 1
-
-
-@njit(cache=True, error_model="numpy")
-def _query(hist: Any, ints: Any, q: Any, time_features: bool) -> None:
+def query_point(hist: Any, ints: Any, q: Any, time_features: bool) -> None:
     """The point at which the next input is forecast."""
     if time_features:
         q[0] = float(ints[I_N])
@@ -637,31 +558,21 @@ def _query(hist: Any, ints: Any, q: Any, time_features: bool) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _predict(
-    q: Any, PX: Any, coef: Any, npairs: int, gamma: float, rho: float, diff: Any, fast: bool
-) -> float:
-    """libsvm's decision value: sum over support vectors (training order) minus rho.
-    The fast engine's one-dimensional case runs as a branch-free vector loop."""
+def _predict(q: Any, PX: Any, coef: Any, npairs: int, gamma: float, rho: float, diff: Any) -> float:
+    """libsvm's decision value: sum over support vectors (training order) minus rho."""
     total = 0.0
     d = PX.shape[1]
-    if fast and d == 1:
-        q0 = q[0]
-        for c in range(npairs):
-            dx = q0 - PX[c, 0]
-            total += coef[c] * _exp_coarse(-gamma * (dx * dx))
-        return total - rho
     for c in range(npairs):
         a = coef[c]
         if math.fabs(a) > 0.0:
             for j in range(d):
                 diff[j] = q[j] - PX[c, j]
-            arg = -gamma * dot_fma(diff, diff)
-            total += a * (_exp_coarse(arg) if fast else math.exp(arg))
+            total += a * math.exp(-gamma * dot_fma(diff, diff))
     return total - rho
 
 
 @njit(cache=True, error_model="numpy")
-def _fallback(hist: Any, ints: Any) -> float:
+def fallback_mean(hist: Any, ints: Any) -> float:
     """Ambiguity A9: the mean of the inputs so far (NumPy's summation), 0 before any."""
     if ints[I_N] == 0:
         return 0.0
@@ -1164,10 +1075,10 @@ def forecast_exact(
         return fl[F_FORECAST]
     npairs = ints[I_NP]
     if npairs < min_samples:
-        f = _fallback(hist, ints)
+        f = fallback_mean(hist, ints)
     else:
         d = PX.shape[1]
-        g = gamma if gamma > 0.0 else _scale_gamma(PX, npairs, wv[0], wv[1])
+        g = gamma if gamma > 0.0 else scale_gamma(PX, npairs, wv[0], wv[1])
         _kernel_exact(fl, PX, D, K, qdiag, kvalid, npairs, g, time_features, wv[1])
         coef = wf[5]
         rho, _ = libsvm_solve(
@@ -1193,14 +1104,14 @@ def forecast_exact(
             coef,
         )
         q = wv[0][:d]
-        _query(hist, ints, q, time_features)
-        f = _predict(q, PX, coef, npairs, g, rho, wv[1][:d], False)
+        query_point(hist, ints, q, time_features)
+        f = _predict(q, PX, coef, npairs, g, rho, wv[1][:d])
     fl[F_FORECAST] = f
     ints[I_CACHED] = 1
     return f
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def run_exact(
     psis: Any,
     out: Any,
@@ -1253,409 +1164,6 @@ def run_exact(
             gamma,
             tol,
             shrinking,
-            max_iter,
-        )
-        push_input(
-            psis[j], hist, ints, PX, Py, xsq, D, K, qdiag, kvalid, ap, an, time_features, window
-        )
-
-
-# --------------------------------------------------------------------------- fast engine
-
-
-@njit(cache=True, error_model="numpy")
-def _warm_shrink(
-    n: int,
-    act: Any,
-    na: int,
-    Py: Any,
-    ap: Any,
-    an: Any,
-    fvec: Any,
-    C: float,
-    epsilon: float,
-) -> int:
-    """libsvm's shrinking rule at pair level: drop from ``act[:na]`` the pairs whose two
-    variables are both at a bound and satisfy their optimality condition with room
-    to spare (``be_shrunk``); returns the new active count."""
-    gmax1 = -np.inf  # max -y G over I_up
-    gmax2 = -np.inf  # max  y G over I_low
-    for k in range(na):
-        c = act[k]
-        gp = epsilon - Py[c] + fvec[c]
-        gn = epsilon + Py[c] - fvec[c]
-        if ap[c] < C:
-            gmax1 = max(gmax1, -gp)
-        if ap[c] > 0.0:
-            gmax2 = max(gmax2, gp)
-        if an[c] > 0.0:
-            gmax1 = max(gmax1, gn)
-        if an[c] < C:
-            gmax2 = max(gmax2, -gn)
-    keep = 0
-    for k in range(na):
-        c = act[k]
-        gp = epsilon - Py[c] + fvec[c]
-        gn = epsilon + Py[c] - fvec[c]
-        a = ap[c]
-        b = an[c]
-        shrink_p = (-gp > gmax1) if a >= C else ((gp > gmax2) if a <= 0.0 else False)
-        shrink_n = (-gn > gmax2) if b >= C else ((gn > gmax1) if b <= 0.0 else False)
-        if not (shrink_p and shrink_n):
-            act[keep] = c
-            keep += 1
-    return keep
-
-
-@njit(cache=True, error_model="numpy")
-def warm_solve(
-    n: int,
-    Py: Any,
-    K: Any,
-    qdiag: Any,
-    ap: Any,
-    an: Any,
-    C: float,
-    epsilon: float,
-    tol: float,
-    max_iter: int,
-    fvec: Any,
-    beta: Any,
-    nvalid: int,
-    act: Any,
-) -> tuple[float, int]:
-    """WSS-2 SMO on the epsilon-SVR dual, started from the multipliers in ``ap``/``an``.
-
-    The ``2l`` variables are ``alpha_c`` (y = +1) and ``alpha*_c`` (y = -1) of the
-    pairs in training order; their gradients are ``epsilon - y_c + f_c`` and
-    ``epsilon + y_c - f_c`` with ``f = K (alpha - alpha*)``, kept in ``fvec`` across
-    forecasts: entries ``>= nvalid`` (pairs that entered since, with zero multipliers)
-    are computed here, and all of them when ``nvalid == 0`` (kernel or coefficients
-    changed).  Working sets are searched among the active pairs ``act`` (int64
-    scratch, >= l): every ``_SHRINK_EVERY`` iterations libsvm's shrinking rule
-    drops pairs that sit at bounds with their optimality conditions amply met;
-    ``f`` is still updated for every pair, and once the active pairs are optimal
-    the whole set is checked (and searched, without further shrinking, if it is
-    not).  Double-precision kernel.  Afterwards, multipliers within a relative 1e-12
-    of a bound are put on it, so that round-off does not make spurious free
-    variables for the intercept rule.
-
-    Returns:
-        ``(rho, n_iter)``; ``ap``/``an`` hold the solution and ``beta`` (>= l,) the
-        coefficients ``alpha - alpha*``.
-    """
-    for c in range(n):
-        beta[c] = ap[c] - an[c]
-    if nvalid == 0:
-        for c in range(n):
-            fvec[c] = 0.0
-        for e in range(n):
-            b = beta[e]
-            if b != 0.0:
-                row = K[e]
-                for c in range(n):
-                    fvec[c] += row[c] * b
-    else:
-        # pairs that entered since: alpha = alpha* = 0, so only their own f is new
-        for c in range(nvalid, n):
-            row = K[c]
-            v = 0.0
-            for e in range(n):
-                v += row[e] * beta[e]
-            fvec[c] = v
-    for c in range(n):
-        act[c] = c
-    na = n
-    may_shrink = True
-    counter = 1  # shrink before the first iteration: the warm start is nearly optimal
-    it = 0
-    while max_iter == -1 or it < max_iter:
-        if may_shrink:
-            counter -= 1
-            if counter == 0:
-                counter = _SHRINK_EVERY
-                na = _warm_shrink(n, act, na, Py, ap, an, fvec, C, epsilon)
-        # WSS 2 over the variables of the active pairs (both variables of a pair in turn)
-        gmax = -np.inf
-        i = -1
-        for k in range(na):
-            c = act[k]
-            fc = fvec[c]
-            gp = epsilon - Py[c] + fc  # G of alpha_c (y = +1): in I_up unless at C
-            gn = epsilon + Py[c] - fc  # G of alpha*_c (y = -1): in I_up unless at 0
-            if ap[c] < C and -gp >= gmax:
-                gmax = -gp
-                i = c
-            if an[c] > 0.0 and gn >= gmax:
-                gmax = gn
-                i = c + n
-        j = -1
-        gmax2 = -np.inf
-        if i != -1:
-            ci = i if i < n else i - n
-            qdi = qdiag[ci]
-            row = K[ci]
-            obj_min = np.inf
-            for k in range(na):
-                c = act[k]
-                fc = fvec[c]
-                quad = qdi + qdiag[c] - 2.0 * row[c]
-                den = quad if quad > 0.0 else TAU
-                if ap[c] > 0.0:  # alpha_c in I_low
-                    g = epsilon - Py[c] + fc
-                    if g >= gmax2:
-                        gmax2 = g
-                    gd = gmax + g
-                    if gd > 0.0:
-                        obj = -(gd * gd) / den
-                        if obj <= obj_min:
-                            j = c
-                            obj_min = obj
-                if an[c] < C:  # alpha*_c in I_low
-                    g = epsilon + Py[c] - fc
-                    if -g >= gmax2:
-                        gmax2 = -g
-                    gd = gmax - g
-                    if gd > 0.0:
-                        obj = -(gd * gd) / den
-                        if obj <= obj_min:
-                            j = c + n
-                            obj_min = obj
-        if i == -1 or gmax + gmax2 < tol or j == -1:
-            if na == n:
-                break
-            # the active pairs are optimal: check them all, and go on without shrinking
-            for c in range(n):
-                act[c] = c
-            na = n
-            may_shrink = False
-            continue
-        it += 1
-        ci = i if i < n else i - n
-        cj = j if j < n else j - n
-        yi = 1.0 if i < n else -1.0
-        yj = 1.0 if j < n else -1.0
-        gi = (epsilon - Py[ci] + fvec[ci]) if i < n else (epsilon + Py[ci] - fvec[ci])
-        gj = (epsilon - Py[cj] + fvec[cj]) if j < n else (epsilon + Py[cj] - fvec[cj])
-        ai = ap[ci] if i < n else an[ci]
-        aj = ap[cj] if j < n else an[cj]
-        old_ai = ai
-        old_aj = aj
-        quad = qdiag[ci] + qdiag[cj] - 2.0 * K[ci, cj]
-        if quad <= 0.0:
-            quad = TAU
-        if yi != yj:
-            delta = (-gi - gj) / quad
-            diff = ai - aj
-            ai += delta
-            aj += delta
-            if diff > 0.0:
-                if aj < 0.0:
-                    aj = 0.0
-                    ai = diff
-            elif ai < 0.0:
-                ai = 0.0
-                aj = -diff
-            if diff > 0.0:
-                if ai > C:
-                    ai = C
-                    aj = C - diff
-            elif aj > C:
-                aj = C
-                ai = C + diff
-        else:
-            delta = (gi - gj) / quad
-            total = ai + aj
-            ai -= delta
-            aj += delta
-            if total > C:
-                if ai > C:
-                    ai = C
-                    aj = total - C
-            elif aj < 0.0:
-                aj = 0.0
-                ai = total
-            if total > C:
-                if aj > C:
-                    aj = C
-                    ai = total - C
-            elif ai < 0.0:
-                ai = 0.0
-                aj = total
-        if i < n:
-            ap[ci] = ai
-        else:
-            an[ci] = ai
-        if j < n:
-            ap[cj] = aj
-        else:
-            an[cj] = aj
-        dbi = yi * (ai - old_ai)
-        dbj = yj * (aj - old_aj)
-        row_i = K[ci]
-        row_j = K[cj]
-        for c in range(n):
-            fvec[c] += row_i[c] * dbi + row_j[c] * dbj
-    # put near-bound multipliers on the bound
-    lo = SNAP * C
-    hi = C - SNAP * C
-    near = 0
-    for c in range(n):  # branch-free test first: snapping is rare
-        a = ap[c]
-        b = an[c]
-        near += ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
-        near += ((b > 0.0) & (b <= lo)) | ((b >= hi) & (b < C))
-    for c in range(n if near > 0 else 0):
-        for sign in (1.0, -1.0):
-            a = ap[c] if sign > 0.0 else an[c]
-            b = a
-            if 0.0 < a <= lo:
-                b = 0.0
-            elif hi <= a < C:
-                b = C
-            if b != a:
-                if sign > 0.0:
-                    ap[c] = b
-                else:
-                    an[c] = b
-                db = sign * (b - a)
-                row = K[c]
-                for e in range(n):
-                    fvec[e] += row[e] * db
-    # libsvm's intercept rule over the 2l variables (alpha first, then alpha*)
-    nr_free = 0
-    ub = np.inf
-    lb = -np.inf
-    sum_free = 0.0
-    for c in range(n):
-        a = ap[c]
-        yg = epsilon - Py[c] + fvec[c]  # y = +1
-        if a >= C:
-            lb = max(lb, yg)
-        elif a <= 0.0:
-            ub = min(ub, yg)
-        else:
-            nr_free += 1
-            sum_free += yg
-    for c in range(n):
-        a = an[c]
-        yg = -(epsilon + Py[c] - fvec[c])  # y = -1
-        if a >= C:
-            ub = min(ub, yg)
-        elif a <= 0.0:
-            lb = max(lb, yg)
-        else:
-            nr_free += 1
-            sum_free += yg
-    for c in range(n):
-        beta[c] = ap[c] - an[c]
-    if nr_free > 0:
-        return sum_free / nr_free, it
-    return (ub + lb) / 2, it
-
-
-@njit(cache=True, error_model="numpy")
-def forecast_fast(
-    hist: Any,
-    ints: Any,
-    fl: Any,
-    PX: Any,
-    Py: Any,
-    D: Any,
-    K: Any,
-    qdiag: Any,
-    kvalid: Any,
-    ap: Any,
-    an: Any,
-    fv: Any,
-    wf: Any,
-    wi: Any,
-    wv: Any,
-    time_features: bool,
-    min_samples: int,
-    C: float,
-    epsilon: float,
-    gamma: float,
-    tol: float,
-    max_iter: int,
-) -> float:
-    """Forecast by the warm-started solver (:func:`warm_solve`); arguments as
-    :func:`forecast_exact` plus the warm-start multipliers ``ap``/``an``."""
-    if ints[I_CACHED] == 1:
-        return fl[F_FORECAST]
-    npairs = ints[I_NP]
-    if npairs < min_samples:
-        f = _fallback(hist, ints)
-    else:
-        d = PX.shape[1]
-        g = gamma if gamma > 0.0 else _scale_gamma(PX, npairs, wv[0], wv[1])
-        _kernel_fast(ints, fl, PX, D, K, qdiag, kvalid, npairs, g, time_features, wv[1])
-        beta = wf[5]
-        rho, _ = warm_solve(
-            npairs, Py, K, qdiag, ap, an, C, epsilon, tol, max_iter, fv, beta, ints[I_FV], wi[0]
-        )
-        ints[I_FV] = npairs
-        q = wv[0][:d]
-        _query(hist, ints, q, time_features)
-        f = _predict(q, PX, beta, npairs, g, rho, wv[1][:d], True)
-    fl[F_FORECAST] = f
-    ints[I_CACHED] = 1
-    return f
-
-
-@njit(cache=True, error_model="numpy")
-def run_fast(
-    psis: Any,
-    out: Any,
-    hist: Any,
-    ints: Any,
-    fl: Any,
-    PX: Any,
-    Py: Any,
-    xsq: Any,
-    D: Any,
-    K: Any,
-    qdiag: Any,
-    kvalid: Any,
-    ap: Any,
-    an: Any,
-    fv: Any,
-    wf: Any,
-    wi: Any,
-    wv: Any,
-    time_features: bool,
-    window: int,
-    min_samples: int,
-    C: float,
-    epsilon: float,
-    gamma: float,
-    tol: float,
-    max_iter: int,
-) -> None:
-    """The fast engine's ``out[j] = forecast; push(psis[j])`` loop, compiled."""
-    for j in range(psis.shape[0]):
-        out[j] = forecast_fast(
-            hist,
-            ints,
-            fl,
-            PX,
-            Py,
-            D,
-            K,
-            qdiag,
-            kvalid,
-            ap,
-            an,
-            fv,
-            wf,
-            wi,
-            wv,
-            time_features,
-            min_samples,
-            C,
-            epsilon,
-            gamma,
-            tol,
             max_iter,
         )
         push_input(

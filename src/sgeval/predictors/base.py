@@ -22,6 +22,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from sgeval._validation import check_inputs
+
 __all__ = ["Predictor", "predict_sequence"]
 
 
@@ -49,7 +51,11 @@ def predict_sequence(predictor: Any, psis: NDArray[np.float64]) -> NDArray[np.fl
 
     Returns:
         shape ``(n,)``: element ``j`` is the forecast made before ``psis[j]`` arrived.
+
+    Raises:
+        InputError: ``psis`` is not a 1-D array of finite numbers within ``+-1e100``.
     """
+    psis = check_inputs("psis", psis)
     fast = getattr(predictor, "predict_sequence", None)
     if fast is not None:
         return np.asarray(fast(psis), dtype=np.float64)

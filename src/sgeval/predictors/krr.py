@@ -26,8 +26,11 @@ from numpy.typing import NDArray
 from sgeval._validation import (
     as_finite_array,
     check_choice,
+    check_input,
+    check_inputs,
     check_int,
     check_positive,
+    plain_equal,
 )
 from sgeval.errors import ConfigError, InputError, describe
 from sgeval.predictors._smo import np_mean
@@ -297,11 +300,7 @@ class KRRPredictor:
         Raises:
             InputError: ``psi`` is not a finite real number.
         """
-        if isinstance(psi, bool) or not isinstance(psi, int | float | np.integer | np.floating):
-            raise InputError(f"psi must be a real number, got {describe(psi)}")
-        value = float(psi)
-        if not math.isfinite(value):
-            raise InputError(f"psi must be finite, got {psi!r}")
+        value = check_input("psi", psi)
         self._push(value)
 
     def _push(self, value: float) -> None:
@@ -333,7 +332,7 @@ class KRRPredictor:
         Raises:
             InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
         """
-        arr = np.ascontiguousarray(as_finite_array("psis", psis, ndim=1))
+        arr = np.ascontiguousarray(check_inputs("psis", psis))
         out = np.empty(arr.shape[0], dtype=np.float64)
         _run(
             arr,
@@ -398,7 +397,7 @@ class KRRPredictor:
         for key in ("config", "n_inputs", "history", "L", "z", "X", "y"):
             if key not in state:
                 raise InputError(f"state is missing the key {key!r}")
-        if state["config"] != self._config():
+        if not plain_equal(state["config"], self._config()):
             raise ConfigError(
                 f"state config must equal this predictor's {self._config()}, "
                 f"got {describe(state['config'])}"

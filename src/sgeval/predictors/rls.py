@@ -13,14 +13,21 @@ forecast is the A9 fallback: the mean of the inputs so far, 0 before any.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from sgeval._validation import as_finite_array, check_int, check_interval, check_positive
+from sgeval._validation import (
+    as_finite_array,
+    check_input,
+    check_inputs,
+    check_int,
+    check_interval,
+    check_positive,
+    plain_equal,
+)
 from sgeval.errors import ConfigError, InputError, describe
 from sgeval.predictors._smo import np_mean
 
@@ -178,11 +185,7 @@ class RLSPredictor:
         Raises:
             InputError: ``psi`` is not a finite real number.
         """
-        if isinstance(psi, bool) or not isinstance(psi, int | float | np.integer | np.floating):
-            raise InputError(f"psi must be a real number, got {describe(psi)}")
-        value = float(psi)
-        if not math.isfinite(value):
-            raise InputError(f"psi must be finite, got {psi!r}")
+        value = check_input("psi", psi)
         _push(
             value,
             self._hist,
@@ -209,7 +212,7 @@ class RLSPredictor:
         Raises:
             InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
         """
-        arr = np.ascontiguousarray(as_finite_array("psis", psis, ndim=1))
+        arr = np.ascontiguousarray(check_inputs("psis", psis))
         out = np.empty(arr.shape[0], dtype=np.float64)
         _run(
             arr,
@@ -258,7 +261,7 @@ class RLSPredictor:
         for key in ("config", "n_inputs", "history", "weights", "P"):
             if key not in state:
                 raise InputError(f"state is missing the key {key!r}")
-        if state["config"] != self._config():
+        if not plain_equal(state["config"], self._config()):
             raise ConfigError(
                 f"state config must equal this predictor's {self._config()}, "
                 f"got {describe(state['config'])}"

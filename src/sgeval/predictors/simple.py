@@ -2,22 +2,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import as_finite_array, check_finite_scalar
-from sgeval.errors import ConfigError, InputError
+from sgeval._validation import (
+    check_finite_scalar,
+    check_input,
+    check_inputs,
+    check_int,
+)
+from sgeval.errors import ConfigError, describe
 
 __all__ = ["LastValuePredictor", "MeanPredictor"]
 
 
 def _check_psi(psi: Any) -> float:
-    try:
-        return check_finite_scalar("psi", psi)
-    except ConfigError as exc:
-        raise InputError(str(exc)) from None
+    return check_input("psi", psi)
+
+
+def _checked(state: Any, keys: tuple[str, ...]) -> Mapping[str, Any]:
+    if not isinstance(state, Mapping) or set(state) != set(keys):
+        raise ConfigError(f"state must be a dict with the keys {keys}, got {describe(state)}")
+    return state
 
 
 class LastValuePredictor:
@@ -47,7 +56,7 @@ class LastValuePredictor:
 
     def predict_sequence(self, psis: NDArray[np.float64]) -> NDArray[np.float64]:
         """Forecasts for ``psis`` one after the other (shape ``(n,)``)."""
-        x = as_finite_array("psis", psis, ndim=1)
+        x = check_inputs("psis", psis)
         out = np.empty_like(x)
         if len(x):
             out[0] = self._last
@@ -60,8 +69,8 @@ class LastValuePredictor:
         return {"last": self._last}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`."""
-        self._last = float(state["last"])
+        """Restore :meth:`state_dict` (validated first; ConfigError naming the key)."""
+        self._last = check_finite_scalar("state['last']", _checked(state, ("last",))["last"])
 
     def __repr__(self) -> str:
         return f"LastValuePredictor(initial={self.initial!r})"
@@ -100,9 +109,11 @@ class MeanPredictor:
         return {"sum": self._sum, "n": self._n}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`."""
-        self._sum = float(state["sum"])
-        self._n = int(state["n"])
+        """Restore :meth:`state_dict` (validated first; ConfigError naming the key)."""
+        checked = _checked(state, ("sum", "n"))
+        total = check_finite_scalar("state['sum']", checked["sum"])
+        n = check_int("state['n']", checked["n"], minimum=0)
+        self._sum, self._n = total, n
 
     def __repr__(self) -> str:
         return f"MeanPredictor(initial={self.initial!r})"

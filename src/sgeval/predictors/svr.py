@@ -27,7 +27,8 @@ Engines:
   multipliers (a new pair enters with ``alpha = alpha* = 0``; when the oldest
   pair leaves a full window the newcomer takes over its coefficient, which keeps
   ``sum(alpha - alpha*) = 0``), stopped by the same rule (maximal KKT violation
-  below ``tol``), with the kernel in double precision and a vectorised ``exp``.
+  below ``tol``), with the kernel in double precision and a vectorised ``exp``
+  (see :mod:`._smo_fast`: branch-free working-set selection, no shrinking).
   It agrees with ``"exact"`` to the solver's tolerance, not bit for bit: on the
   benchmark streams (amplitudes 0.5 to 9.5) the forecasts differ by about 1e-4
   (median), 7e-3 (99th percentile) and at most 0.04.
@@ -55,11 +56,14 @@ from sgeval._validation import (
     as_finite_array,
     check_choice,
     check_finite_scalar,
+    check_input,
+    check_inputs,
     check_int,
     check_positive,
+    plain_equal,
 )
 from sgeval.errors import ConfigError, InputError, describe
-from sgeval.predictors import _smo
+from sgeval.predictors import _smo, _smo_fast
 
 __all__ = ["SVRPredictor"]
 
@@ -146,6 +150,8 @@ class SVRPredictor:
         self._ap = np.zeros(ms, dtype=np.float64)
         self._an = np.zeros(ms, dtype=np.float64)
         self._fv = np.zeros(ms, dtype=np.float64)  # fast engine: K (alpha - alpha*)
+        self._R = np.zeros((ms, ms), dtype=np.float64)  # fast engine: 1 / curvature
+        self._rvalid = np.zeros(ms, dtype=np.int8)
         self._wf = np.zeros((8, 2 * ms), dtype=np.float64)
         self._wi = np.zeros((3, 2 * ms), dtype=np.int64)
         self._wb = np.zeros((2, 2 * ms), dtype=np.int8)
@@ -200,32 +206,7 @@ class SVRPredictor:
                     -1,
                 )
             )
-        return float(
-            _smo.forecast_fast(
-                self._hist,
-                self._ints,
-                self._fl,
-                self._PX,
-                self._Py,
-                self._D,
-                self._K,
-                self._qdiag,
-                self._kvalid,
-                self._ap,
-                self._an,
-                self._fv,
-                self._wf,
-                self._wi,
-                self._wv,
-                self.features == "time",
-                self.min_samples,
-                self.C,
-                self.epsilon,
-                self._gamma_arg(),
-                self.tol,
-                -1,
-            )
-        )
+        return float(_smo_fast.forecast(self._fast_state(), self._fast_params()))
 
     def update(self, psi: float) -> None:
         """Learn from the input that has just arrived.
@@ -233,11 +214,7 @@ class SVRPredictor:
         Raises:
             InputError: ``psi`` is not a finite real number.
         """
-        if isinstance(psi, bool) or not isinstance(psi, int | float | np.integer | np.floating):
-            raise InputError(f"psi must be a real number, got {describe(psi)}")
-        value = float(psi)
-        if not math.isfinite(value):
-            raise InputError(f"psi must be finite, got {psi!r}")
+        value = check_input("psi", psi)
         if self.engine == "sklearn":
             self._push_python(value)
         else:
@@ -259,7 +236,7 @@ class SVRPredictor:
         Raises:
             InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
         """
-        arr = np.ascontiguousarray(as_finite_array("psis", psis, ndim=1))
+        arr = np.ascontiguousarray(check_inputs("psis", psis))
         out = np.empty(arr.shape[0], dtype=np.float64)
         if self.engine == "sklearn":
             for j in range(arr.shape[0]):
@@ -296,34 +273,7 @@ class SVRPredictor:
                 -1,
             )
         else:
-            _smo.run_fast(
-                arr,
-                out,
-                self._hist,
-                self._ints,
-                self._fl,
-                self._PX,
-                self._Py,
-                self._xsq,
-                self._D,
-                self._K,
-                self._qdiag,
-                self._kvalid,
-                self._ap,
-                self._an,
-                self._fv,
-                self._wf,
-                self._wi,
-                self._wv,
-                self.features == "time",
-                self.window,
-                self.min_samples,
-                self.C,
-                self.epsilon,
-                self._gamma_arg(),
-                self.tol,
-                -1,
-            )
+            _smo_fast.run(arr, out, self._fast_state(), self._fast_params())
         return out
 
     # ------------------------------------------------------------------ engines
@@ -331,6 +281,39 @@ class SVRPredictor:
     def _gamma_arg(self) -> float:
         """gamma for the compiled kernels: <= 0 selects the "scale" rule."""
         return -1.0 if isinstance(self.gamma, str) else float(self.gamma)
+
+    def _fast_state(self) -> _smo_fast.FastState:
+        return _smo_fast.FastState(
+            self._hist,
+            self._ints,
+            self._fl,
+            self._PX,
+            self._Py,
+            self._xsq,
+            self._D,
+            self._K,
+            self._qdiag,
+            self._kvalid,
+            self._ap,
+            self._an,
+            self._fv,
+            self._R,
+            self._rvalid,
+            self._wf,
+            self._wv,
+        )
+
+    def _fast_params(self) -> _smo_fast.FastParams:
+        return _smo_fast.FastParams(
+            self.features == "time",
+            self.window,
+            self.min_samples,
+            self.C,
+            self.epsilon,
+            self._gamma_arg(),
+            self.tol,
+            -1,
+        )
 
     def _push_python(self, value: float) -> None:
         hlen = int(self._ints[_smo.I_HLEN])
@@ -477,7 +460,7 @@ class SVRPredictor:
         for key in ("config", "n_inputs", "history", "cached_forecast"):
             if key not in state:
                 raise InputError(f"state is missing the key {key!r}")
-        if state["config"] != self._config():
+        if not plain_equal(state["config"], self._config()):
             raise ConfigError(
                 f"state config must equal this predictor's {self._config()}, "
                 f"got {describe(state['config'])}"
@@ -507,25 +490,15 @@ class SVRPredictor:
                 self._push_compiled(float(value))
         if warm is not None:
             ap, an, fv, f_valid, kernel_gamma = warm
+            if kernel_gamma is not None:
+                # kernel values are a deterministic function of (D, gamma): recomputing
+                # them gives the values held before (f is overwritten just below)
+                _smo_fast.kernel(
+                    self._fast_state(), kept_pairs, kernel_gamma, self.features == "time"
+                )
             self._ap[:kept_pairs] = ap
             self._an[:kept_pairs] = an
             self._fv[:kept_pairs] = fv
-            if kernel_gamma is not None:
-                # kernel values are a deterministic function of (D, gamma): recomputing
-                # them gives the values held before, and keeps f valid
-                _smo._kernel_fast(
-                    self._ints,
-                    self._fl,
-                    self._PX,
-                    self._D,
-                    self._K,
-                    self._qdiag,
-                    self._kvalid,
-                    kept_pairs,
-                    kernel_gamma,
-                    self.features == "time",
-                    self._wv[1],
-                )
             self._ints[_smo.I_FV] = f_valid
         if cached is not None:
             self._fl[_smo.F_FORECAST] = cached

@@ -18,8 +18,9 @@ __all__ = ["ActionEncoder", "ObsEncoder"]
 class ObsEncoder:
     """Flat float32 features of observations from a Box or Discrete space.
 
-    Box: flattened (``prod(shape)`` features). Discrete: one-hot (``n`` features).
-    A custom ``encoder`` (``(N, *obs_shape) -> (N, encoded_dim)``) replaces both.
+    Box: flattened (``prod(shape)`` features); a uint8 Box with bounds 0..255 (an
+    image) is scaled to ``[0, 1]``. Discrete: one-hot (``n`` features). A custom
+    ``encoder`` (``(N, *obs_shape) -> (N, encoded_dim)``) replaces both.
     """
 
     def __init__(
@@ -42,7 +43,8 @@ class ObsEncoder:
         if encoder is None and not isinstance(observation_space, spaces.Box | spaces.Discrete):
             raise ConfigError(
                 "observation_space must be a Box or Discrete space (or pass obs_encoder and "
-                f"encoded_dim), got {observation_space!r}"
+                f"encoded_dim), got {observation_space!r}; for a Dict or Tuple space use "
+                "sgeval.wrappers.module_observation_space(env.observation_space)"
             )
         self.space = observation_space
         self.encoder = encoder
@@ -53,6 +55,15 @@ class ObsEncoder:
         else:
             self.dim = int(np.prod(observation_space.shape or (), dtype=np.int64))
         self.obs_shape: tuple[int, ...] = tuple(observation_space.shape or ())
+        #: 1/255 for image observations (uint8 Box, bounds 0..255), else None.
+        self.scale: float | None = None
+        if (
+            isinstance(observation_space, spaces.Box)
+            and observation_space.dtype == np.uint8
+            and np.all(observation_space.low == 0)
+            and np.all(observation_space.high == 255)
+        ):
+            self.scale = 1.0 / 255.0
 
     def __call__(self, obs: NDArray[Any], field: str = "obs") -> NDArray[np.float32]:
         """Encode ``obs`` of shape ``(N, *obs_shape)`` into ``(N, dim)`` float32."""
@@ -78,6 +89,8 @@ class ObsEncoder:
             out[np.arange(n), idx] = 1.0
             return out
         out = obs.reshape(n, -1).astype(np.float32)
+        if self.scale is not None:
+            out *= np.float32(self.scale)
         if not np.all(np.isfinite(out)):
             raise InputError(f"{field} must be finite")
         return out

@@ -13,7 +13,24 @@ import itertools
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-__all__ = ["build_mlp", "clone_state", "deterministic", "import_torch"]
+from sgeval.errors import ConfigError
+
+__all__ = [
+    "ENCODERS",
+    "build_encoder",
+    "build_mlp",
+    "build_nature_cnn",
+    "clone_state",
+    "deterministic",
+    "image_layout",
+    "import_torch",
+]
+
+#: Encoder kinds of ICM and RND: an MLP on the flat features or the Nature CNN.
+ENCODERS = ("mlp", "cnn")
+
+#: Smallest image side the Nature CNN accepts (8x8 stride 4, 4x4 stride 2, 3x3 stride 1).
+CNN_MIN_SIDE = 36
 
 
 def import_torch() -> Any:
@@ -67,3 +84,80 @@ def build_mlp(sizes: list[int], generator: Any, *, final_activation: bool = Fals
 def clone_state(state: Mapping[str, Any]) -> dict[str, Any]:
     """Deep copy of a torch ``state_dict`` (tensors cloned, so later training leaves it)."""
     return copy.deepcopy(dict(state))
+
+
+def _uniform_init(layer: Any, fan_in: int, generator: Any) -> None:
+    torch = import_torch()
+    bound = 1.0 / float(fan_in) ** 0.5
+    with torch.no_grad():
+        torch.nn.init.uniform_(layer.weight, -bound, bound, generator=generator)
+        torch.nn.init.uniform_(layer.bias, -bound, bound, generator=generator)
+
+
+def image_layout(obs_shape: tuple[int, ...]) -> tuple[int, int, int, bool]:
+    """``(channels, height, width, channels_last)`` of an image observation shape.
+
+    ``(H, W, C)`` with ``C <= 4`` is channels-last (Gymnasium's convention), ``(C, H, W)``
+    with ``C <= 4`` channels-first.
+
+    Raises:
+        ConfigError: if the shape is not such an image, or is smaller than 36x36 (what
+            the Nature CNN's strides need).
+    """
+    if len(obs_shape) != 3 or min(obs_shape[-1], obs_shape[0]) > 4:
+        raise ConfigError(
+            f"encoder='cnn' needs image observations of shape (H, W, C) or (C, H, W) with "
+            f"C <= 4, got shape {obs_shape}; use encoder='mlp'"
+        )
+    channels_last = obs_shape[-1] <= 4
+    c, h, w = (obs_shape[2], obs_shape[0], obs_shape[1]) if channels_last else tuple(obs_shape)
+    if min(h, w) < CNN_MIN_SIDE:
+        raise ConfigError(
+            f"encoder='cnn' (the Nature CNN) needs images of at least {CNN_MIN_SIDE}x"
+            f"{CNN_MIN_SIDE} pixels, got {h}x{w}; use encoder='mlp' for small images "
+            f"(e.g. MiniGrid's 7x7 symbolic view), or render pixels "
+            f"(minigrid.wrappers.RGBImgPartialObsWrapper)"
+        )
+    return c, h, w, channels_last
+
+
+def build_nature_cnn(obs_shape: tuple[int, ...], head: list[int], generator: Any) -> Any:
+    """The Nature-DQN convolutional torso (Mnih et al. 2015) with an MLP head.
+
+    Input: flat float32 features ``(N, prod(obs_shape))`` (as :class:`ObsEncoder` gives
+    them), reshaped to the image and moved to channels-first. Torso: conv 32 8x8
+    stride 4, conv 64 4x4 stride 2, conv 64 3x3 stride 1, ReLU after each, flattened;
+    then ``build_mlp([n_flat, *head])``. Weights drawn as in :func:`build_mlp` from
+    ``generator`` only.
+    """
+    torch = import_torch()
+    nn = torch.nn
+    c, h, w, channels_last = image_layout(tuple(obs_shape))
+
+    class ToImage(nn.Module):  # type: ignore[name-defined]
+        def forward(self, x: Any) -> Any:
+            if channels_last:
+                return x.reshape(-1, h, w, c).permute(0, 3, 1, 2)
+            return x.reshape(-1, c, h, w)
+
+    layers: list[Any] = [ToImage()]
+    side_h, side_w, in_ch = h, w, c
+    for out_ch, k, stride in ((32, 8, 4), (64, 4, 2), (64, 3, 1)):
+        conv = nn.utils.skip_init(nn.Conv2d, in_ch, out_ch, k, stride=stride, dtype=torch.float32)
+        _uniform_init(conv, in_ch * k * k, generator)
+        layers += [conv, nn.ReLU()]
+        side_h, side_w, in_ch = (side_h - k) // stride + 1, (side_w - k) // stride + 1, out_ch
+    layers.append(nn.Flatten())
+    layers.append(build_mlp([in_ch * side_h * side_w, *head], generator))
+    return nn.Sequential(*layers)
+
+
+def build_encoder(
+    kind: str, obs_shape: tuple[int, ...], in_dim: int, sizes: list[int], generator: Any
+) -> Any:
+    """``build_mlp([in_dim, *sizes])`` for ``kind="mlp"``, else the Nature CNN on
+    ``obs_shape`` with ``sizes[-1]`` outputs after a head of ``sizes`` minus its first
+    hidden layer (the CNN torso replaces it)."""
+    if kind == "mlp":
+        return build_mlp([in_dim, *sizes], generator)
+    return build_nature_cnn(obs_shape, sizes[1:] if len(sizes) > 1 else sizes, generator)

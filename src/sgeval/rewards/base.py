@@ -11,6 +11,7 @@ that from a seed.
 from __future__ import annotations
 
 import abc
+import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -19,10 +20,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sgeval._validation import check_finite_scalar, check_int, check_interval
-from sgeval.errors import ConfigError, InputError, LifecycleError, describe
+from sgeval.errors import ConfigError, InputError, LifecycleError, SGEvalError, describe
 from sgeval.rewards.moments import RunningMoments, moments_std, update_moments
 
 __all__ = ["IntrinsicReward", "TransitionBatch", "draw_seed"]
+
+
+def _as_float_array(name: str, value: Any) -> NDArray[np.float64]:
+    arr = _as_array(name, value)
+    if arr.dtype.kind not in "biuf":
+        raise InputError(f"{name} must be real numbers, got {describe(value)} of dtype {arr.dtype}")
+    return arr.astype(np.float64, copy=False)
 
 
 def _as_array(name: str, value: Any) -> NDArray[Any]:
@@ -54,6 +62,9 @@ class TransitionBatch:
             (e.g. the autoreset step of a vector env) that every module skips: its intrinsic
             reward is 0, its components are NaN, and nothing learns from it. ``None``
             means every transition is real.
+        env_next_obs: optional nested list ``env_next_obs[step][env]`` of the env's own
+            next observations (e.g. a Dict), set by the wrappers when ``next_obs`` holds
+            a flattened or placeholder form; read by ``SGEReward(sensor_fn=...)``.
     """
 
     obs: NDArray[Any]
@@ -62,6 +73,7 @@ class TransitionBatch:
     sensors: NDArray[np.float64] | None = None
     infos: Sequence[Sequence[Mapping[str, Any]]] | None = None
     valid: NDArray[np.bool_] | None = None
+    env_next_obs: Sequence[Sequence[Any]] | None = None
 
     def __post_init__(self) -> None:
         obs = _as_array("obs", self.obs)
@@ -85,7 +97,7 @@ class TransitionBatch:
         object.__setattr__(self, "actions", actions)
         object.__setattr__(self, "next_obs", next_obs)
         if self.sensors is not None:
-            sensors = _as_array("sensors", self.sensors).astype(np.float64, copy=False)
+            sensors = _as_float_array("sensors", self.sensors)
             if sensors.ndim != 3 or sensors.shape[:2] != lead:
                 raise InputError(
                     f"sensors must have shape (n_steps, n_envs, n_inputs) with (n_steps, n_envs)"
@@ -111,8 +123,19 @@ class TransitionBatch:
                 for info in row:
                     if not isinstance(info, Mapping):
                         raise InputError(f"infos must hold dicts, got an item {describe(info)}")
+        if self.env_next_obs is not None and (
+            not isinstance(self.env_next_obs, Sequence)
+            or len(self.env_next_obs) != lead[0]
+            or any(
+                not isinstance(row, Sequence) or len(row) != lead[1] for row in self.env_next_obs
+            )
+        ):
+            raise InputError(
+                f"env_next_obs must be a nested list env_next_obs[step][env] of shape {lead}, "
+                f"got {describe(self.env_next_obs)}"
+            )
         if self.valid is not None:
-            valid = np.asarray(self.valid)
+            valid = _as_array("valid", self.valid)
             if valid.dtype != np.bool_ or valid.shape != lead:
                 raise InputError(
                     f"valid must be a bool array of shape {lead}, got {describe(valid)}"
@@ -142,6 +165,13 @@ class TransitionBatch:
             return np.ones((self.n_steps, self.n_envs), dtype=np.bool_)
         return self.valid
 
+    def env_obs(self, step: int, env: int) -> Any:
+        """The env's own next observation of one transition (``env_next_obs`` when
+        given, else ``next_obs[step, env]``)."""
+        if self.env_next_obs is None:
+            return self.next_obs[step, env]
+        return self.env_next_obs[step][env]
+
     def info(self, step: int, env: int) -> Mapping[str, Any]:
         """The info dict of one transition (an empty dict when ``infos`` is ``None``)."""
         if self.infos is None:
@@ -156,6 +186,7 @@ class TransitionBatch:
         next_obs: ArrayLike,
         info: Mapping[str, Any] | None = None,
         sensors: ArrayLike | None = None,
+        env_next_obs: Any = None,
     ) -> TransitionBatch:
         """One transition of one env: adds the two leading axes ``(1, 1)``.
 
@@ -165,10 +196,12 @@ class TransitionBatch:
             next_obs: the next observation, shape ``obs_shape``.
             info: the step's info dict (optional).
             sensors: the action's sensor inputs, shape ``(n_inputs,)`` (optional).
+            env_next_obs: the env's own next observation when ``next_obs`` is a
+                flattened form of it (optional).
         """
         sens = None
         if sensors is not None:
-            sens_arr = _as_array("sensors", sensors).astype(np.float64, copy=False)
+            sens_arr = _as_float_array("sensors", sensors)
             if sens_arr.ndim != 1:
                 raise InputError(
                     f"sensors of one transition must have shape (n_inputs,), "
@@ -181,6 +214,7 @@ class TransitionBatch:
             next_obs=_as_array("next_obs", next_obs)[None, None],
             sensors=sens,
             infos=None if info is None else [[info]],
+            env_next_obs=None if env_next_obs is None else [[env_next_obs]],
         )
 
     @classmethod
@@ -188,8 +222,8 @@ class TransitionBatch:
         """Join batches with the same ``n_envs`` along the step axis.
 
         ``sensors`` are joined when every batch has them with the same ``n_inputs``
-        and dropped (``None``) otherwise; ``infos`` are joined when every batch has
-        them; ``valid`` is kept when any batch has it.
+        and dropped (``None``) otherwise; ``infos`` and ``env_next_obs`` are joined
+        when every batch has them; ``valid`` is kept when any batch has it.
         """
         if len(batches) == 0:
             raise InputError("batches must hold at least one TransitionBatch, got none")
@@ -204,6 +238,11 @@ class TransitionBatch:
         infos = None
         if all(b.infos is not None for b in batches):
             infos = [list(row) for b in batches if b.infos is not None for row in b.infos]
+        env_next_obs = None
+        if all(b.env_next_obs is not None for b in batches):
+            env_next_obs = [
+                list(row) for b in batches if b.env_next_obs is not None for row in b.env_next_obs
+            ]
         valid = None
         if any(b.valid is not None for b in batches):
             valid = np.concatenate([b.valid_mask for b in batches], axis=0)
@@ -214,6 +253,7 @@ class TransitionBatch:
             sensors=sensors,
             infos=infos,
             valid=valid,
+            env_next_obs=env_next_obs,
         )
 
 
@@ -266,6 +306,9 @@ class IntrinsicReward(abc.ABC):
     name: ClassVar[str] = "intrinsic"
     #: Names of the component streams :meth:`compute` records.
     component_names: ClassVar[tuple[str, ...]] = ()
+    #: Whether the module reads ``obs`` / ``next_obs`` (the wrappers flatten structured
+    #: observations only for such modules; SGE reads sensor inputs instead).
+    reads_observations: ClassVar[bool] = True
 
     def __init__(self, *, weight: float = 1.0, decay: float = 0.0, normalize: bool = False) -> None:
         self.weight = check_finite_scalar("weight", weight)
@@ -343,10 +386,7 @@ class IntrinsicReward(abc.ABC):
             key: np.where(valid, np.asarray(val, dtype=np.float64), np.nan)
             for key, val in components.items()
         }
-        scale = 1.0
-        if self.normalize:
-            self._moments = update_moments(self._moments, raw[valid])
-            scale = 1.0 / moments_std(self._moments)
+        scale = self._normalizer(raw, valid) if self.normalize else 1.0
         return self.current_weight * scale * raw
 
     def update(self, batch: TransitionBatch) -> None:
@@ -371,18 +411,59 @@ class IntrinsicReward(abc.ABC):
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore a :meth:`state_dict` (resets first with the stored seed, so a fresh
-        instance with the same configuration can load it)."""
-        if not isinstance(state, Mapping) or "module" not in state:
-            raise InputError(f"state must be a dict from state_dict(), got {describe(state)}")
-        if state.get("name") != self.name:
-            raise InputError(
-                f"state['name'] must be {self.name!r} for {type(self).__name__}, "
-                f"got {state.get('name')!r}"
+        instance with the same configuration can load it).
+
+        All or nothing: the state is loaded into a copy of this module, which replaces
+        it only when the whole dict loaded.
+
+        Raises:
+            ConfigError: naming the invalid key; the module is unchanged.
+        """
+        keys = ("name", "seed", "n_envs", "n_updates", "moments", "module")
+        if not isinstance(state, Mapping) or set(state) != set(keys):
+            raise ConfigError(
+                f"state must be a dict from state_dict() with the keys {keys}, "
+                f"got {describe(state)}"
             )
-        self.reset(state["seed"], n_envs=state["n_envs"])
-        self._n_updates = check_int("state['n_updates']", state["n_updates"], minimum=0)
-        self._moments = RunningMoments.from_dict(state["moments"])
-        self._load_state_dict(state["module"])
+        if not isinstance(state["name"], str) or state["name"] != self.name:
+            raise ConfigError(
+                f"state['name'] must be {self.name!r} for {type(self).__name__}, "
+                f"got {describe(state['name'])}"
+            )
+        if not isinstance(state["module"], Mapping):
+            raise ConfigError(f"state['module'] must be a dict, got {describe(state['module'])}")
+        try:
+            seed = check_int("state['seed']", state["seed"], minimum=0)
+            n_envs = state["n_envs"]
+            if n_envs is not None:
+                n_envs = check_int("state['n_envs']", n_envs, minimum=1, maximum=65_536)
+            n_updates = check_int(
+                "state['n_updates']", state["n_updates"], minimum=0, maximum=2**53
+            )
+            moments = RunningMoments.from_dict(state["moments"])
+        except SGEvalError as exc:
+            raise ConfigError(str(exc)) from exc
+        # _reset rebuilds every attribute it touches, so a shallow copy is an independent
+        # candidate; the subclass loader runs on it, then it replaces this module.
+        candidate = copy.copy(self)
+        try:
+            candidate.reset(seed, n_envs=n_envs)
+            candidate._n_updates = n_updates
+            candidate._moments = moments
+            candidate._load_state_dict(state["module"])
+        except SGEvalError as exc:
+            raise ConfigError(f"state['module'] is invalid: {exc}") from exc
+        except (
+            KeyError,
+            TypeError,
+            ValueError,
+            IndexError,
+            AttributeError,
+            RuntimeError,
+            OverflowError,
+        ) as exc:
+            raise ConfigError(f"state['module'] is invalid: {type(exc).__name__}: {exc}") from exc
+        self.__dict__.update(candidate.__dict__)
 
     # ------------------------------------------------------------ for subclasses
 
@@ -398,6 +479,13 @@ class IntrinsicReward(abc.ABC):
 
         Entries of invalid transitions may hold anything; the base class masks them.
         """
+
+    def _normalizer(self, raw: NDArray[np.float64], valid: NDArray[np.bool_]) -> float:
+        """The factor ``normalize=True`` applies to ``raw`` (``(n_steps, n_envs)``): by
+        default, advance :attr:`moments` with the valid raw rewards and return
+        ``1 / sqrt(var + 1e-8)``. RND overrides it to use the std of returns."""
+        self._moments = update_moments(self._moments, raw[valid])
+        return 1.0 / moments_std(self._moments)
 
     def _update(self, batch: TransitionBatch) -> None:  # noqa: B027 (optional hook)
         """Train on ``batch`` (called only when it holds a valid transition)."""

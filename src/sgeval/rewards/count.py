@@ -106,4 +106,22 @@ class CountReward(IntrinsicReward):
         return {"counts": list(self._counts.items())}
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
-        self._counts = {k: int(v) for k, v in state["counts"]}
+        if set(state) != {"counts"} or not isinstance(state["counts"], list | tuple):
+            raise ConfigError(
+                f"state['module'] must be {{'counts': [(key, n), ...]}}, got {state!r:.80}"
+            )
+        counts: dict[Hashable, int] = {}
+        for item in state["counts"]:
+            if not isinstance(item, list | tuple) or len(item) != 2:
+                raise ConfigError(f"state counts must be (key, count) pairs, got {item!r:.80}")
+            k, v = item
+            try:
+                hash(k)
+            except TypeError as exc:
+                raise ConfigError(f"state counts key {k!r:.80} is not hashable") from exc
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+                raise ConfigError(
+                    f"state counts must be integers >= 0, got {v!r:.80} for key {k!r:.80}"
+                )
+            counts[k] = int(v)
+        self._counts = counts

@@ -8,9 +8,18 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import check_int, check_positive, check_probability
+from sgeval._validation import check_choice, check_int, check_positive, check_probability
+from sgeval.errors import ConfigError, describe
 from sgeval.rewards._encoding import ActionEncoder, ObsEncoder
-from sgeval.rewards._torch import build_mlp, clone_state, deterministic, import_torch
+from sgeval.rewards._torch import (
+    ENCODERS,
+    build_encoder,
+    build_mlp,
+    clone_state,
+    deterministic,
+    image_layout,
+    import_torch,
+)
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
 
 __all__ = ["ICMReward"]
@@ -22,7 +31,9 @@ class ICMReward(IntrinsicReward):
     Networks (float32 MLPs on the CPU, built in :meth:`reset` from the seed):
 
     * encoder ``phi``: observation features -> ``feature_dim`` (a Box observation is
-      flattened, a Discrete one is one-hot encoded, or pass ``obs_encoder``);
+      flattened, a uint8 image scaled to ``[0, 1]``, a Discrete one one-hot encoded, or
+      pass ``obs_encoder``); an MLP, or with ``encoder="cnn"`` the Nature CNN (for image
+      observations of at least 36x36 pixels);
     * forward model ``f(phi(s), a) -> phi(s')`` (a Discrete action is one-hot);
     * inverse model ``g(phi(s), phi(s')) -> a``: logits with a cross-entropy loss for a
       Discrete action, the action itself with half the squared error for a Box action.
@@ -31,10 +42,12 @@ class ICMReward(IntrinsicReward):
 
     :meth:`update` takes ``n_epochs`` full-batch Adam steps on the batch's valid
     transitions, minimising ``(1 - beta) * L_inverse + beta * L_forward`` with
-    ``L_forward = mean(1/2 ||f - phi(s')||^2)``. As in the paper, the features are
-    shaped by the inverse model: the forward loss does not reach the encoder (its
-    features enter it detached), which also keeps the encoder from shrinking the
-    features to make the forward error small.
+    ``L_forward = mean(1/2 ||f - phi(s')||^2)``. As in Pathak et al. (2017), the joint
+    loss trains the encoder: both losses reach ``phi``. With ``detach_forward=True``
+    the forward loss sees the features detached, so only the inverse model shapes them
+    (this module's behaviour before 0.2; it keeps the encoder from shrinking the
+    features to make the forward error small, at the price of departing from the
+    paper).
 
     Components: ``"forward_error"`` (``1/2 ||f - phi(s')||^2``, without ``eta``) and
     ``"inverse_loss"`` (the per-transition inverse loss).
@@ -52,6 +65,8 @@ class ICMReward(IntrinsicReward):
         obs_encoder: optional ``(N, *obs_shape) -> (N, encoded_dim)`` replacing the default
             flatten / one-hot encoding (e.g. a custom one-hot of a structured observation).
         encoded_dim: the width ``obs_encoder`` returns (required with it).
+        encoder: ``"mlp"`` (default) or ``"cnn"`` (Nature CNN, image observations only).
+        detach_forward: stop the forward loss's gradient at the features (see above).
         weight, decay, normalize: see :class:`~sgeval.rewards.base.IntrinsicReward`.
     """
 
@@ -71,6 +86,8 @@ class ICMReward(IntrinsicReward):
         n_epochs: int = 1,
         obs_encoder: Callable[[NDArray[Any]], Any] | None = None,
         encoded_dim: int | None = None,
+        encoder: str = "mlp",
+        detach_forward: bool = False,
         weight: float = 1.0,
         decay: float = 0.0,
         normalize: bool = False,
@@ -88,6 +105,14 @@ class ICMReward(IntrinsicReward):
         self.n_epochs = check_int("n_epochs", n_epochs, minimum=1)
         self.obs_encoder = obs_encoder
         self.encoded_dim = encoded_dim
+        self.encoder = check_choice("encoder", encoder, ENCODERS)
+        if self.encoder == "cnn":
+            if obs_encoder is not None:
+                raise ConfigError("encoder='cnn' reads the raw image: it cannot take obs_encoder")
+            image_layout(self._obs_enc.obs_shape)
+        if not isinstance(detach_forward, bool | np.bool_):
+            raise ConfigError(f"detach_forward must be a bool, got {describe(detach_forward)}")
+        self.detach_forward = bool(detach_forward)
         self._nets: dict[str, Any] = {}
         self._optimizer: Any = None
 
@@ -96,7 +121,9 @@ class ICMReward(IntrinsicReward):
             gen = torch.Generator().manual_seed(seed)
             f, h, a = self.feature_dim, self.hidden_dim, self._act_enc.dim
             self._nets = {
-                "encoder": build_mlp([self._obs_enc.dim, h, f], gen),
+                "encoder": build_encoder(
+                    self.encoder, self._obs_enc.obs_shape, self._obs_enc.dim, [h, f], gen
+                ),
                 "forward": build_mlp([f + a, h, f], gen),
                 "inverse": build_mlp([2 * f, h, a], gen),
             }
@@ -122,8 +149,11 @@ class ICMReward(IntrinsicReward):
         """Per-transition (forward error, inverse loss), shape ``(N,)`` each."""
         phi = self._nets["encoder"](obs)
         phi_next = self._nets["encoder"](nxt)
-        pred = self._nets["forward"](torch.cat([phi.detach(), a_feat], dim=1))
-        forward_error = 0.5 * ((pred - phi_next.detach()) ** 2).sum(dim=1)
+        phi_f, phi_next_f = (
+            (phi.detach(), phi_next.detach()) if self.detach_forward else (phi, phi_next)
+        )
+        pred = self._nets["forward"](torch.cat([phi_f, a_feat], dim=1))
+        forward_error = 0.5 * ((pred - phi_next_f) ** 2).sum(dim=1)
         out = self._nets["inverse"](torch.cat([phi, phi_next], dim=1))
         if self._act_enc.discrete:
             inverse = torch.nn.functional.cross_entropy(out, target, reduction="none")

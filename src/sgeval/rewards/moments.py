@@ -62,8 +62,29 @@ class RunningMoments:
 
     @classmethod
     def from_dict(cls, state: dict[str, Any]) -> RunningMoments:
-        """Inverse of :meth:`to_dict`."""
-        return cls(mean=float(state["mean"]), var=float(state["var"]), count=float(state["count"]))
+        """Inverse of :meth:`to_dict`.
+
+        Raises:
+            InputError: ``state`` is not such a dict (finite mean, var >= 0, count > 0).
+        """
+        if not isinstance(state, dict) or set(state) != {"mean", "var", "count"}:
+            raise InputError(
+                f"moments must be a dict with the keys mean, var, count, got {state!r:.80}"
+            )
+        values = {}
+        for key in ("mean", "var", "count"):
+            v = state[key]
+            if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
+                raise InputError(f"moments[{key!r}] must be a real number, got {v!r:.80}")
+            try:
+                values[key] = float(v)
+            except OverflowError as exc:
+                raise InputError(f"moments[{key!r}] must be finite") from exc
+            if not np.isfinite(values[key]):
+                raise InputError(f"moments[{key!r}] must be finite, got {v!r}")
+        if values["var"] < 0 or values["count"] <= 0:
+            raise InputError(f"moments must have var >= 0 and count > 0, got {state!r:.80}")
+        return cls(mean=values["mean"], var=values["var"], count=values["count"])
 
 
 def combine_moments(

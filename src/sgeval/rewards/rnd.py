@@ -8,12 +8,24 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import check_int, check_positive
-from sgeval.errors import ConfigError, describe
+from sgeval._validation import (
+    as_finite_array,
+    check_choice,
+    check_int,
+    check_interval,
+    check_positive,
+)
+from sgeval.errors import ConfigError, InputError, describe
 from sgeval.rewards._encoding import ObsEncoder
-from sgeval.rewards._torch import build_mlp, clone_state, deterministic
+from sgeval.rewards._torch import ENCODERS, build_encoder, clone_state, deterministic, image_layout
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
-from sgeval.rewards.moments import PRIOR_COUNT, combine_moments
+from sgeval.rewards.moments import (
+    PRIOR_COUNT,
+    RunningMoments,
+    combine_moments,
+    moments_std,
+    update_moments,
+)
 
 __all__ = ["RNDReward"]
 
@@ -34,11 +46,15 @@ class RNDReward(IntrinsicReward):
     batch to do the same.)
 
     Reward normalisation (``normalize``, on by default as in the paper): division by
-    the running std of the raw rewards (the paper divides by the running std of the
-    discounted intrinsic *return*; this module sees no returns, so it uses the
-    rewards). The paper also trains the predictor on a random share of each batch;
-    here :meth:`update` takes ``n_epochs`` full-batch Adam steps on every valid
-    transition.
+    the running std of the discounted intrinsic *return*, as Burda et al. (2018) do.
+    Each env keeps a running return ``G <- gamma * G + r`` of the raw rewards that
+    :meth:`compute` sees, in time order and across episode ends (the intrinsic
+    stream is non-episodic in the paper); every valid transition's ``G`` enters
+    :attr:`moments`, and the batch's rewards are divided by ``sqrt(var(G) + 1e-8)``.
+    So with ``normalize=True`` call :meth:`compute` once per transition, in time
+    order (as the wrappers and the SB3 callback do). The paper also trains the
+    predictor on a random share of each batch; here :meth:`update` takes
+    ``n_epochs`` full-batch Adam steps on every valid transition.
 
     Component: ``"prediction_error"`` (the raw reward ``||p(x) - t(x)||^2``).
 
@@ -51,9 +67,11 @@ class RNDReward(IntrinsicReward):
         n_epochs: gradient steps per :meth:`update` (>= 1).
         normalize_obs: whiten and clip the observations.
         obs_clip: clip bound of the whitened observations (> 0; paper: 5).
-        obs_encoder, encoded_dim: as in :class:`~sgeval.rewards.icm.ICMReward`.
+        obs_encoder, encoded_dim, encoder: as in :class:`~sgeval.rewards.icm.ICMReward`
+            (``encoder="cnn"``: the Nature CNN as the torso of both networks).
+        gamma: discount of the intrinsic return behind ``normalize`` (paper: 0.99).
         weight, decay: see :class:`~sgeval.rewards.base.IntrinsicReward`.
-        normalize: divide by the running std of the raw rewards (default ``True``).
+        normalize: divide by the running std of the intrinsic return (default ``True``).
     """
 
     name: ClassVar[str] = "rnd"
@@ -71,6 +89,8 @@ class RNDReward(IntrinsicReward):
         obs_clip: float = 5.0,
         obs_encoder: Callable[[NDArray[Any]], Any] | None = None,
         encoded_dim: int | None = None,
+        encoder: str = "mlp",
+        gamma: float = 0.99,
         weight: float = 1.0,
         decay: float = 0.0,
         normalize: bool = True,
@@ -88,6 +108,13 @@ class RNDReward(IntrinsicReward):
         self.obs_clip = check_positive("obs_clip", obs_clip)
         self.obs_encoder = obs_encoder
         self.encoded_dim = encoded_dim
+        self.encoder = check_choice("encoder", encoder, ENCODERS)
+        if self.encoder == "cnn":
+            if obs_encoder is not None:
+                raise ConfigError("encoder='cnn' reads the raw image: it cannot take obs_encoder")
+            image_layout(self._obs_enc.obs_shape)
+        self.gamma = check_interval("gamma", gamma, 0.0, 1.0)
+        self._returns: NDArray[np.float64] | None = None
         self._target: Any = None
         self._predictor: Any = None
         self._optimizer: Any = None
@@ -99,13 +126,38 @@ class RNDReward(IntrinsicReward):
         with deterministic() as torch:
             gen = torch.Generator().manual_seed(seed)
             d, h, f = self._obs_enc.dim, self.hidden_dim, self.feature_dim
-            self._target = build_mlp([d, h, f], gen)
+            shape = self._obs_enc.obs_shape
+            self._target = build_encoder(self.encoder, shape, d, [h, f], gen)
             self._target.requires_grad_(False)
-            self._predictor = build_mlp([d, h, h, f], gen)
+            self._predictor = build_encoder(self.encoder, shape, d, [h, h, f], gen)
             self._optimizer = torch.optim.Adam(self._predictor.parameters(), lr=self.lr)
         self._obs_mean = np.zeros(self._obs_enc.dim)
         self._obs_var = np.ones(self._obs_enc.dim)
         self._obs_count = PRIOR_COUNT
+        self._returns = None
+
+    def _normalizer(self, raw: NDArray[np.float64], valid: NDArray[np.bool_]) -> float:
+        """Advance the per-env discounted returns and their moments; 1 / their std."""
+        if self._returns is None or len(self._returns) != raw.shape[1]:
+            self._returns = np.zeros(raw.shape[1], dtype=np.float64)
+        seen = []
+        for t in range(raw.shape[0]):
+            ret = np.where(valid[t], self.gamma * self._returns + raw[t], self._returns)
+            self._returns = ret
+            seen.append(ret[valid[t]])
+        self._moments = update_moments(self._moments, np.concatenate(seen))
+        return 1.0 / moments_std(self._moments)
+
+    @property
+    def returns(self) -> NDArray[np.float64] | None:
+        """Per env, the running discounted intrinsic return (None before the first
+        normalised batch)."""
+        return None if self._returns is None else self._returns.copy()
+
+    @property
+    def moments(self) -> RunningMoments:
+        """Running moments of the discounted intrinsic returns (``normalize=True``)."""
+        return self._moments
 
     def _inputs(self, next_obs: NDArray[Any]) -> NDArray[np.float32]:
         x = self._obs_enc(next_obs, "next_obs").astype(np.float64)
@@ -158,12 +210,26 @@ class RNDReward(IntrinsicReward):
             "obs_mean": self._obs_mean.copy(),
             "obs_var": self._obs_var.copy(),
             "obs_count": self._obs_count,
+            "returns": None if self._returns is None else self._returns.copy(),
         }
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
         self._target.load_state_dict(state["target"])
         self._predictor.load_state_dict(state["predictor"])
         self._optimizer.load_state_dict(state["optimizer"])
-        self._obs_mean = np.array(state["obs_mean"], dtype=np.float64)
-        self._obs_var = np.array(state["obs_var"], dtype=np.float64)
-        self._obs_count = float(state["obs_count"])
+        # validated against the shapes reset() just built (the loader runs on a copy)
+        obs_mean = as_finite_array("state['obs_mean']", state["obs_mean"])
+        obs_var = as_finite_array("state['obs_var']", state["obs_var"])
+        if obs_mean.shape != self._obs_mean.shape or obs_var.shape != self._obs_var.shape:
+            raise InputError(
+                f"state['obs_mean'] and ['obs_var'] must have shape {self._obs_mean.shape}, "
+                f"got {obs_mean.shape} and {obs_var.shape}"
+            )
+        if np.any(obs_var < 0):
+            raise InputError("state['obs_var'] must be >= 0")
+        obs_count = check_positive("state['obs_count']", state["obs_count"], allow_zero=True)
+        returns = state.get("returns")
+        if returns is not None:
+            returns = as_finite_array("state['returns']", returns, ndim=1).copy()
+        self._obs_mean, self._obs_var = obs_mean.copy(), obs_var.copy()
+        self._obs_count, self._returns = obs_count, returns

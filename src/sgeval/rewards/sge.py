@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import as_finite_array, check_choice
+from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_int
 from sgeval.errors import ConfigError, InputError, describe
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
 
@@ -24,7 +24,8 @@ class SGEReward(IntrinsicReward):
     transition, the sensor inputs that arrived during the action, shape
     ``(n_inputs,)``, are evaluated by that environment's evaluator
     (``evaluate_action``) and the reward is its ``R``. The inputs are found, in this
-    order: ``sensor_fn(next_obs, info)`` when ``sensor_fn`` is given; else the batch's
+    order: ``sensor_fn(next_obs, info)`` when ``sensor_fn`` is given (``next_obs`` is the env's
+    own observation, :meth:`TransitionBatch.env_obs`); else the batch's
     ``sensors[step, env]``; else ``info[sensor_key]``.
 
     SGE evaluates a *stream*: each evaluator's state (habituation, the no-change
@@ -35,7 +36,8 @@ class SGEReward(IntrinsicReward):
     the decay counter.
 
     Components (per transition): ``"curiosity"`` (mean EC over the action's inputs),
-    ``"fear"`` (mean EF), ``"E"`` (mean E, Eq. 9) and ``"R"`` (the raw reward). EC
+    ``"fear"`` (mean EF), ``"fear_strength"`` (``1 - fear``: high means strong fear),
+    ``"E"`` (mean E, Eq. 9) and ``"R"`` (the raw reward). EC
     and EF are NaN for ``method="previous"``, which has neither. In the paper's
     scale, *low* EF means strong fear (avoid), high EC means strong curiosity.
 
@@ -46,11 +48,17 @@ class SGEReward(IntrinsicReward):
         constants: the method's constants dataclass (``None``: the paper's defaults).
         sensor_key: key of the sensor inputs in the info dict.
         sensor_fn: optional ``(next_obs, info) -> inputs (n_inputs,)``.
+        n_sensors: sensors per env (default 1). With ``n > 1`` each env gets a
+            :class:`~sgeval.evaluators.MultiSensorEvaluator` (rewards combined by their
+            mean, A11), the inputs of an action must have shape ``(n, n_inputs)`` (e.g.
+            from :class:`sgeval.adapters.ObservationSensor`), and the components are
+            means over all sensors' inputs.
         weight, decay, normalize: see :class:`~sgeval.rewards.base.IntrinsicReward`.
     """
 
     name: ClassVar[str] = "sge"
-    component_names: ClassVar[tuple[str, ...]] = ("curiosity", "fear", "E", "R")
+    component_names: ClassVar[tuple[str, ...]] = ("curiosity", "fear", "fear_strength", "E", "R")
+    reads_observations: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -60,6 +68,7 @@ class SGEReward(IntrinsicReward):
         *,
         sensor_key: str = "sensor",
         sensor_fn: Callable[[Any, Mapping[str, Any]], Any] | None = None,
+        n_sensors: int = 1,
         weight: float = 1.0,
         decay: float = 0.0,
         normalize: bool = False,
@@ -86,8 +95,10 @@ class SGEReward(IntrinsicReward):
         if sensor_fn is not None and not callable(sensor_fn):
             raise ConfigError(f"sensor_fn must be callable, got {describe(sensor_fn)}")
         self.sensor_fn = sensor_fn
+        self.n_sensors = check_int("n_sensors", n_sensors, minimum=1)
         self._evaluators: list[Any] = []
         self._last_records: list[Any] = []
+        self._batch: Any = None  # BatchedSensorEvaluator over _evaluators (n_envs > 1)
 
     @property
     def last_records(self) -> tuple[Any, ...]:
@@ -103,20 +114,28 @@ class SGEReward(IntrinsicReward):
         return tuple(self._evaluators)
 
     def _make_evaluators(self, n_envs: int) -> None:
-        from sgeval.evaluators import SensorEvaluator
+        from sgeval.evaluators import MultiSensorEvaluator, SensorEvaluator
 
-        self._evaluators = [
-            SensorEvaluator(
-                method=self.method,
-                predictor=(
-                    self.predictor
-                    if isinstance(self.predictor, str)
-                    else copy.deepcopy(self.predictor)
-                ),
-                constants=self.constants,
+        def predictor() -> Any:
+            if isinstance(self.predictor, str):
+                return self.predictor
+            return copy.deepcopy(self.predictor)
+
+        def evaluator() -> Any:
+            if self.n_sensors == 1:
+                return SensorEvaluator(
+                    method=self.method, predictor=predictor(), constants=self.constants
+                )
+            preds = (
+                predictor()
+                if isinstance(self.predictor, str)
+                else [predictor() for _ in range(self.n_sensors)]
             )
-            for _ in range(n_envs)
-        ]
+            return MultiSensorEvaluator(
+                self.n_sensors, method=self.method, predictor=preds, constants=self.constants
+            )
+
+        self._evaluators = [evaluator() for _ in range(n_envs)]
         for ev in self._evaluators:
             ev.reset()
         self._last_records = [None] * n_envs
@@ -132,7 +151,7 @@ class SGEReward(IntrinsicReward):
     def _inputs(self, batch: TransitionBatch, t: int, e: int) -> NDArray[np.float64]:
         field = f"sensor inputs of transition (step {t}, env {e})"
         if self.sensor_fn is not None:
-            raw = self.sensor_fn(batch.next_obs[t, e], batch.info(t, e))
+            raw = self.sensor_fn(batch.env_obs(t, e), batch.info(t, e))
         elif batch.sensors is not None:
             raw = batch.sensors[t, e]
         else:
@@ -143,13 +162,37 @@ class SGEReward(IntrinsicReward):
                     f"(keys: {sorted(info)}); pass sensors, sensor_key or sensor_fn"
                 )
             raw = info[self.sensor_key]
-        return as_finite_array(field, np.asarray(raw, dtype=np.float64).ravel(), ndim=1)
+        x = as_bounded_array(field, raw, bound=MAX_INPUT)
+        if self.n_sensors > 1:
+            if x.ndim != 2 or x.shape[0] != self.n_sensors or x.shape[1] == 0:
+                raise InputError(
+                    f"{field} must have shape (n_sensors={self.n_sensors}, n_inputs), "
+                    f"got shape {x.shape}"
+                )
+            return x
+        x = x.ravel()
+        if x.shape[0] == 0:
+            raise InputError(f"{field} must hold at least one input, got none")
+        return x
 
     def _compute(
         self, batch: TransitionBatch
     ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
-        if not self._evaluators:
+        created = not self._evaluators
+        n_envs_before = self._n_envs
+        if created:
             self._make_evaluators(batch.n_envs)
+        try:
+            return self._compute_all_or_nothing(batch)
+        except BaseException:
+            if created:  # a rejected first batch leaves no evaluators behind
+                self._evaluators, self._last_records = [], []
+                self._n_envs = n_envs_before
+            raise
+
+    def _compute_all_or_nothing(
+        self, batch: TransitionBatch
+    ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
         if batch.n_envs != len(self._evaluators):
             raise InputError(
                 f"batch must have n_envs = {len(self._evaluators)} (one evaluator per env), "
@@ -158,24 +201,70 @@ class SGEReward(IntrinsicReward):
         shape = (batch.n_steps, batch.n_envs)
         comps = {name: np.full(shape, np.nan) for name in self.component_names}
         valid = batch.valid_mask
-        for t in range(batch.n_steps):
-            for e in range(batch.n_envs):
-                if not valid[t, e]:
-                    continue
-                R, rec = self._evaluators[e].evaluate_action(self._inputs(batch, t, e))
-                self._last_records[e] = rec
+        # the whole batch is validated before any of it is evaluated
+        todo = [
+            (t, e, self._inputs(batch, t, e))
+            for t in range(batch.n_steps)
+            for e in range(batch.n_envs)
+            if valid[t, e]
+        ]
+        saved = [ev.state_dict() for ev in self._evaluators]
+        records = list(self._last_records)
+        try:
+            for t, e, R, rec in self._evaluate(todo):
+                records[e] = rec
+                recs = rec if isinstance(rec, list) else [rec]  # one per sensor
                 comps["R"][t, e] = R
-                comps["E"][t, e] = np.mean(rec.E)
+                comps["E"][t, e] = np.mean([r.E for r in recs])
                 # EC/EF are all NaN for "previous": plain mean keeps the NaN, no warning.
-                comps["curiosity"][t, e] = np.mean(rec.EC)
-                comps["fear"][t, e] = np.mean(rec.EF)
+                comps["curiosity"][t, e] = np.mean([r.EC for r in recs])
+                comps["fear"][t, e] = np.mean([r.EF for r in recs])
+                comps["fear_strength"][t, e] = 1.0 - comps["fear"][t, e]
+        except BaseException:
+            for ev, st in zip(self._evaluators, saved, strict=True):
+                ev.load_state_dict(st)
+            raise
+        self._last_records = records
         return comps["R"].copy(), comps
+
+    def _evaluate(self, todo: list[tuple[int, int, Any]]) -> list[tuple[int, int, float, Any]]:
+        """``(t, e, R, records)`` for each ``(t, e, inputs)``, in order.  With several
+        single-sensor envs, the envs of one step run side by side in threads
+        (:class:`~sgeval.evaluators.BatchedSensorEvaluator`: equal to the loop)."""
+        if self.n_sensors != 1 or len(self._evaluators) < 2:
+            return [(t, e, *self._evaluators[e].evaluate_action(x)) for t, e, x in todo]
+        from sgeval.evaluators import BatchedSensorEvaluator
+
+        evs = tuple(self._evaluators)
+        batch = self._batch
+        if (
+            batch is None
+            or len(batch) != len(evs)
+            or any(a is not b for a, b in zip(batch.evaluators, evs, strict=True))
+        ):
+            if batch is not None:
+                batch.close()
+            batch = self._batch = BatchedSensorEvaluator(evs)
+        out: list[tuple[int, int, float, Any]] = []
+        for t in sorted({t for t, _, _ in todo}):
+            row: list[Any] = [None] * len(evs)
+            for tt, e, x in todo:
+                if tt == t:
+                    row[e] = x
+            for e, res in enumerate(batch.evaluate_actions(row)):
+                if res is not None:
+                    out.append((t, e, res[0], res[1]))
+        return out
 
     def _state_dict(self) -> dict[str, Any]:
         return {"evaluators": [copy.deepcopy(ev.state_dict()) for ev in self._evaluators]}
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
+        if set(state) != {"evaluators"} or not isinstance(state["evaluators"], list | tuple):
+            raise ConfigError(f"state['module'] must be {{'evaluators': [...]}}, got {state!r:.80}")
         states = list(state["evaluators"])
+        if len(states) > 1_000_000:
+            raise ConfigError(f"state['module']['evaluators'] is too long ({len(states)})")
         if states and len(states) != len(self._evaluators):
             self._make_evaluators(len(states))
         for ev, st in zip(self._evaluators, states, strict=True):

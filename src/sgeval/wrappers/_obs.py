@@ -8,7 +8,16 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector.utils import iterate
 
-__all__ = ["flatten_single", "flatten_vector", "module_observation_space", "needs_flatten"]
+from sgeval.errors import ConfigError
+
+__all__ = [
+    "check_encodable",
+    "flatten_single",
+    "flatten_vector",
+    "module_observation_space",
+    "needs_flatten",
+    "unencodable_subspace",
+]
 
 _ARRAY_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
 
@@ -18,13 +27,63 @@ def needs_flatten(space: spaces.Space[Any]) -> bool:
     return not isinstance(space, _ARRAY_SPACES)
 
 
+def unencodable_subspace(space: spaces.Space[Any], path: str = "") -> tuple[str, str] | None:
+    """The first subspace of ``space`` that has no fixed-size array form, or None.
+
+    Array spaces (Box, Discrete, MultiDiscrete, MultiBinary) are encodable, and so are
+    Dict and Tuple spaces made of them. Anything else (Text, Graph, Sequence, OneOf,
+    MiniGrid's MissionSpace, ...) is not: returns ``(path, type name)``, the path
+    written like ``"['mission']"`` (``""`` for the space itself).
+    """
+    if isinstance(space, _ARRAY_SPACES):
+        return None
+    if isinstance(space, spaces.Dict):
+        for key, sub in space.spaces.items():
+            found = unencodable_subspace(sub, f"{path}[{key!r}]")
+            if found is not None:
+                return found
+        return None
+    if isinstance(space, spaces.Tuple):
+        for i, sub in enumerate(space.spaces):
+            found = unencodable_subspace(sub, f"{path}[{i}]")
+            if found is not None:
+                return found
+        return None
+    return path, type(space).__name__
+
+
+def check_encodable(space: spaces.Space[Any], reader: str = "this module") -> None:
+    """Raise a one-line :class:`~sgeval.errors.ConfigError` if ``space`` cannot be turned
+    into the flat array that modules reading observations (Count, ICM, RND) need.
+
+    Args:
+        space: the env's observation space.
+        reader: who needs the array, for the message (e.g. ``"ICMReward"``).
+    """
+    found = unencodable_subspace(space)
+    if found is None:
+        return
+    where, kind = found
+    at = f"subspace observation_space{where}" if where else "observation_space"
+    raise ConfigError(
+        f"{at} is a {kind}, which has no fixed-size array form, so {reader} cannot read "
+        f"the observation; drop it with a wrapper first (MiniGrid: "
+        f"minigrid.wrappers.ImgObsWrapper; any Dict: gymnasium.wrappers.FilterObservation), "
+        f"or use a module that does not read observations (SGEReward)"
+    )
+
+
 def module_observation_space(space: spaces.Space[Any]) -> spaces.Space[Any]:
     """The observation space the module sees through the wrappers.
 
-    Array spaces (Box, Discrete, MultiDiscrete, MultiBinary) are unchanged; any other
-    (Dict, Tuple, ...) is ``gymnasium.spaces.flatten_space(space)``. Build ICM / RND on
-    this space, e.g. ``RNDReward(module_observation_space(env.observation_space))``.
+    Array spaces (Box, Discrete, MultiDiscrete, MultiBinary) are unchanged; Dict and
+    Tuple spaces are ``gymnasium.spaces.flatten_space(space)``. Build ICM / RND on this
+    space, e.g. ``RNDReward(module_observation_space(env.observation_space))``.
+
+    Raises:
+        ConfigError: for a space with no array form (see :func:`check_encodable`).
     """
+    check_encodable(space)
     return spaces.flatten_space(space) if needs_flatten(space) else space
 
 

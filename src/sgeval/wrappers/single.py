@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import inspect
+import weakref
+from collections.abc import Callable
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -10,9 +13,89 @@ import numpy as np
 from sgeval._validation import check_finite_scalar, check_int
 from sgeval.errors import ConfigError, LifecycleError, describe
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
-from sgeval.wrappers._obs import flatten_single
+from sgeval.wrappers._obs import (
+    check_encodable,
+    flatten_single,
+    module_observation_space,
+    needs_flatten,
+)
 
-__all__ = ["IntrinsicRewardWrapper", "check_wrapper_args"]
+__all__ = ["IntrinsicRewardWrapper", "bind_module", "build_module", "check_wrapper_args"]
+
+ModuleSpec = IntrinsicReward | type[IntrinsicReward] | Callable[[], IntrinsicReward]
+
+#: module -> the wrapper that uses it (weak both ways: a module is free again once its
+#: wrapper is closed or collected).
+_OWNERS: weakref.WeakKeyDictionary[IntrinsicReward, weakref.ref[Any]] = weakref.WeakKeyDictionary()
+
+_FACTORY_HINT = (
+    "pass a factory instead, so that each env builds its own module: "
+    "IntrinsicRewardWrapper(env, module=SGEReward) or module=lambda: SGEReward(predictor='last'); "
+    "with SB3: make_vec_env(env_id, n_envs, wrapper_class=IntrinsicRewardWrapper, "
+    "wrapper_kwargs={'module': SGEReward})"
+)
+
+
+def build_module(module: Any, observation_space: Any, action_space: Any) -> IntrinsicReward:
+    """The module a wrapper uses, from an instance, a class or a zero-argument factory.
+
+    * an :class:`~sgeval.rewards.IntrinsicReward` instance is used as it is;
+    * a subclass is instantiated; the constructor arguments named ``observation_space``
+      and ``action_space`` (ICM, RND) get the spaces the module sees
+      (:func:`~sgeval.wrappers.module_observation_space` of the env's, and the env's);
+    * any other callable is called with no arguments and must return a module
+      (e.g. ``functools.partial(SGEReward, predictor="last")``).
+
+    Raises:
+        ConfigError: for anything else, or a factory that returns no module.
+    """
+    if isinstance(module, IntrinsicReward):
+        return module
+    if isinstance(module, type) and issubclass(module, IntrinsicReward):
+        params = inspect.signature(module).parameters
+        kwargs: dict[str, Any] = {}
+        if "observation_space" in params:
+            kwargs["observation_space"] = module_observation_space(observation_space)
+        if "action_space" in params:
+            kwargs["action_space"] = action_space
+        return module(**kwargs)
+    if callable(module) and not isinstance(module, type):
+        built = module()
+        if not isinstance(built, IntrinsicReward):
+            raise ConfigError(
+                f"module factory {describe(module)} must return an IntrinsicReward, "
+                f"got {describe(built)}"
+            )
+        return built
+    raise ConfigError(
+        "module must be an IntrinsicReward, an IntrinsicReward class or a zero-argument "
+        f"callable returning one, got {describe(module)}"
+    )
+
+
+def bind_module(module: IntrinsicReward, owner: Any) -> None:
+    """Record that ``owner`` (a wrapper) uses ``module``.
+
+    Raises:
+        ConfigError: if another live wrapper uses ``module`` already: one module would
+            interleave the streams of several envs and each env's seeded reset would
+            reset the shared module. The message shows the factory form.
+    """
+    ref = _OWNERS.get(module)
+    current = None if ref is None else ref()
+    if current is not None and current is not owner:
+        raise ConfigError(
+            f"module {module!r} (id {id(module):#x}) is already used by the wrapper of "
+            f"another env; one module per env is needed: {_FACTORY_HINT}"
+        )
+    _OWNERS[module] = weakref.ref(owner)
+
+
+def release_module(module: IntrinsicReward, owner: Any) -> None:
+    """Undo :func:`bind_module` (nothing happens if ``owner`` does not hold ``module``)."""
+    ref = _OWNERS.get(module)
+    if ref is not None and ref() is owner:
+        del _OWNERS[module]
 
 
 def check_wrapper_args(
@@ -30,6 +113,16 @@ def check_wrapper_args(
 
 class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Adds ``weight * module.compute(transition)`` to every reward of a ``gymnasium.Env``.
+
+    ``module`` is an :class:`~sgeval.rewards.IntrinsicReward` instance, or a class or
+    zero-argument factory from which the wrapper builds its own (:func:`build_module`).
+    One module serves one env: an instance already used by another live wrapper raises
+    a :class:`~sgeval.errors.ConfigError` showing the factory form. With Stable-Baselines3
+    vector envs, pass the class::
+
+        make_vec_env("sgeval/VibrationGrid-v0", n_envs=4,
+                     wrapper_class=IntrinsicRewardWrapper,
+                     wrapper_kwargs={"module": SGEReward})
 
     Each step builds a one-transition batch (``obs``, ``action``, ``next_obs``, the
     step's ``info``, and ``sensors = info[sensor_key]`` when present and 1-D), computes the
@@ -52,14 +145,20 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
     the module only if it was never reset. With ``reseed_module=False`` the module is
     reset only if it was never reset (e.g. to keep a loaded ``state_dict``).
 
-    Observations of array spaces (Box, Discrete, MultiDiscrete, MultiBinary) reach the
-    module as they are; others (Dict, Tuple, ...) flattened with
-    ``gymnasium.spaces.flatten``: build ICM / RND on
-    :func:`~sgeval.wrappers.module_observation_space` of the env's space.
+    Observations: for a module that reads them (``module.reads_observations``: Count,
+    ICM, RND), those of array spaces (Box, Discrete, MultiDiscrete, MultiBinary) reach
+    the module as they are, Dict and Tuple ones flattened with
+    ``gymnasium.spaces.flatten`` (build ICM / RND on
+    :func:`~sgeval.wrappers.module_observation_space` of the env's space), and a space
+    with no array form (Text, Graph, MiniGrid's mission, ...) raises a
+    :class:`~sgeval.errors.ConfigError` at construction naming the subspace and the fix.
+    A module that does not read them (SGE) gets no flattening: ``next_obs`` holds the
+    observation for array spaces and a placeholder ``0.0`` otherwise, and the env's own
+    observation is in ``batch.env_next_obs`` (what ``SGEReward(sensor_fn=...)`` reads).
 
     Args:
         env: the environment.
-        module: the intrinsic reward.
+        module: the intrinsic reward: an instance, a class or a zero-argument factory.
         weight: multiplies the module's output (finite).
         update_every: steps between calls to ``module.update`` (>= 1).
         sensor_key: info key of the sensor inputs, shape ``(n_inputs,)``.
@@ -69,7 +168,7 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
     def __init__(
         self,
         env: gym.Env[Any, Any],
-        module: IntrinsicReward,
+        module: ModuleSpec,
         weight: float = 1.0,
         *,
         update_every: int = 1,
@@ -85,10 +184,14 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
             reseed_module=reseed_module,
         )
         gym.Wrapper.__init__(self, env)
+        built = build_module(module, env.observation_space, env.action_space)
         self.weight, self.update_every = check_wrapper_args(
-            module, weight, update_every, sensor_key, reseed_module
+            built, weight, update_every, sensor_key, reseed_module
         )
-        self.module = module
+        if built.reads_observations:
+            check_encodable(env.observation_space, type(built).__name__)
+        bind_module(built, self)
+        self.module = built
         self.sensor_key = sensor_key
         self.reseed_module = reseed_module
         self._obs: Any = None
@@ -102,8 +205,20 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
         if not self.module.ready or (seed is not None and self.reseed_module):
             self.module.reset(seed, n_envs=1)
             self._pending = []
-        self._obs = flatten_single(self.env.observation_space, obs)
+        self._obs = self._module_obs(obs)
         return obs, info
+
+    def _module_obs(self, obs: Any) -> Any:
+        """``obs`` as the module sees it (see the class docstring)."""
+        space = self.env.observation_space
+        if self.module.reads_observations:
+            return flatten_single(space, obs)
+        return np.float64(0.0) if needs_flatten(space) else np.array(obs, copy=True)
+
+    def close(self) -> None:
+        """Close the env and free the module for another wrapper."""
+        release_module(self.module, self)
+        super().close()
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """Step the env and add the weighted intrinsic reward."""
@@ -116,9 +231,10 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
         batch = TransitionBatch.from_single(
             self._obs,
             np.array(action, copy=True),
-            flatten_single(self.env.observation_space, next_obs),
+            self._module_obs(next_obs),
             info,
             sensors,
+            env_next_obs=next_obs,
         )
         intrinsic = self.weight * float(self.module.compute(batch)[0, 0])
         components = {key: float(val[0, 0]) for key, val in self.module.components.items()}

@@ -69,7 +69,10 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
 
     Sensor inputs come from each env's ``info[sensor_key]``; when every real
     transition has them with one length they are passed as ``batch.sensors``
-    (otherwise modules read the per-env infos).
+    (otherwise modules read the per-env infos). All envs of a step reach the module in
+    one batch, so :class:`~sgeval.rewards.SGEReward` evaluates their actions side by
+    side in threads (:class:`~sgeval.evaluators.BatchedSensorEvaluator`, equal to the
+    env-by-env loop) rather than one after another.
 
     Module resets: as in :class:`~sgeval.wrappers.IntrinsicRewardWrapper`; a seeded
     reset calls ``module.reset(seed, n_envs=num_envs)`` (with a list of seeds, the

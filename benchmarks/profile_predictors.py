@@ -1,0 +1,109 @@
+"""Where the SVR engines spend their time, on the benchmark mix of bench_predictors.py.
+
+For each engine and configuration, the compiled per-action loop is timed three
+ways on the same streams, interleaved: as is; with the solver stopped before
+its first iteration (``max_iter=0``: what remains is the kernel, the gamma
+rule, the forecast and the bookkeeping); and on empty actions (the Python
+call overhead of ``reset`` and ``predict_sequence``).  The solver's share is
+the difference.  The fast engine's iterations per input are counted too.
+
+    python benchmarks/profile_predictors.py [--actions 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from sgeval.predictors import _smo, _smo_fast
+from sgeval.predictors.svr import SVRPredictor
+
+AMPLITUDES = (0.5, 2.5, 9.5)
+FEATURES = ("ar", "time")
+GAMMAS: tuple[str | float, ...] = ("scale", 0.5)
+
+
+def run_action(p: SVRPredictor, psis: np.ndarray, max_iter: int) -> None:
+    p.reset()
+    out = np.empty(psis.shape[0])
+    if p.engine == "fast":
+        _smo_fast.run(psis, out, p._fast_state(), p._fast_params()._replace(max_iter=max_iter))
+        return
+    _smo.run_exact(
+        psis, out, p._hist, p._ints, p._fl, p._PX, p._Py, p._xsq, p._D, p._K, p._qdiag,
+        p._kvalid, p._ap, p._an, p._wf, p._wi, p._wb, p._wv, p.features == "time", p.window,
+        p.min_samples, p.C, p.epsilon, p._gamma_arg(), p.tol, True, max_iter,
+    )  # fmt: skip
+
+
+def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> list[int]:
+    """Solver iterations of every fitted input (the fast engine, step by step)."""
+    p = SVRPredictor(engine="fast", features=features, gamma=gamma)
+    its: list[int] = []
+    for psis in streams:
+        p.reset()
+        for psi in psis:
+            st, pr = p._fast_state(), p._fast_params()
+            n = int(st.ints[_smo.I_NP])
+            if n >= pr.min_samples:
+                g = pr.gamma if pr.gamma > 0 else _smo.scale_gamma(st.PX, n, st.wv[0], st.wv[1])
+                st.work[0][:n] = st.ap[:n] - st.an[:n]
+                _smo_fast.kernel(st, n, g, pr.time_features)
+                _, it = _smo_fast.solve(st, n, pr.C, pr.epsilon, pr.tol, -1)
+                its.append(it)
+            p.update(float(psi))
+    return its
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--actions", type=int, default=6, help="actions per configuration")
+    parser.add_argument("--seed", type=int, default=20250101)
+    args = parser.parse_args(argv)
+    print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    rng = np.random.default_rng(args.seed)
+    totals = {e: np.zeros(3) for e in ("exact", "fast")}
+    iters: list[int] = []
+    n_inputs = 0
+    for amplitude in AMPLITUDES:
+        for features in FEATURES:
+            for gamma in GAMMAS:
+                streams = amplitude * rng.uniform(-1.0, 1.0, (args.actions, 100))
+                n_inputs += streams.size
+                preds = {e: SVRPredictor(engine=e, features=features, gamma=gamma) for e in totals}
+                for p in preds.values():  # compile / load the caches
+                    run_action(p, streams[0], -1)
+                    run_action(p, streams[0], 0)
+                for psis in streams:
+                    for e, p in preds.items():
+                        for k, (x, mi) in enumerate(((psis, -1), (psis, 0), (psis[:0], -1))):
+                            t0 = time.perf_counter()
+                            run_action(p, x, mi)
+                            totals[e][k] += time.perf_counter() - t0
+                iters += fast_iterations(features, gamma, streams)
+    print(f"{n_inputs} inputs per engine, 12 configurations\n")
+    print(
+        "| engine | us/input | solver | kernel, gamma rule, forecast, bookkeeping | Python calls |"
+    )
+    print("|---|---|---|---|---|")
+    for e, (full, nosolve, empty) in totals.items():
+        solver = full - nosolve
+        rest = nosolve - empty
+        print(
+            f"| {e} | {1e6 * full / n_inputs:.1f} | {100 * solver / full:.0f}% | "
+            f"{100 * rest / full:.0f}% | {100 * empty / full:.0f}% |"
+        )
+    arr = np.array(iters)
+    print(
+        f"\nfast engine: {arr.mean():.1f} solver iterations per fitted input "
+        f"(median {np.median(arr):.0f}, 99th percentile {np.percentile(arr, 99):.0f})"
+    )
+    print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,323 @@
+"""The MiniGrid benchmark: PPO (Stable-Baselines3) with none, count, ICM, RND or SGE.
+
+Pre-registered in ``docs/benchmark.md`` ("MiniGrid benchmark"). Each unit is one
+(environment, arm, seed): PPO learns ``frames`` environment frames on ``n_envs``
+copies of the environment, the intrinsic reward added at the rollout level by
+:class:`~sgeval.integrations.sb3.IntrinsicRewardCallback`. The environments are
+MiniGrid's DoorKey-5x5 and its noisy-TV variant (:class:`NoisyTVTile`): one tile whose
+observation changes at random at every step, as in RIDE and AMA. SGE reads a
+:class:`~sgeval.adapters.MotionSensor` on the agent's position; the other arms read
+the 7x7x3 symbolic image (``minigrid.wrappers.ImgObsWrapper``).
+
+Metrics per unit: ``success_rate`` (share of successful episodes among those that
+end in the last 20% of the frames) and ``frames_to_threshold`` (the first frame at
+which the success rate of the last ``window`` episodes reaches ``threshold``; the
+budget ``frames`` when it never does, a censored value). Summaries: mean and 95%
+Student t CI over seeds (:func:`~sgeval.experiments.bench_stats.mean_ci`).
+
+Needs ``pip install sgeval[sb3,minigrid]``. Command line: ``sgeval bench minigrid``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from sgeval._validation import check_int, check_interval, check_positive
+from sgeval.cli.argtypes import positive_int
+from sgeval.errors import ConfigError
+from sgeval.experiments.bench_stats import mean_ci
+
+__all__ = [
+    "MINIGRID_ARMS",
+    "MINIGRID_ENVS",
+    "MiniGridBenchConfig",
+    "NoisyTVTile",
+    "add_minigrid_parser",
+    "episode_metrics",
+    "make_minigrid_env",
+    "run_minigrid_benchmark",
+    "run_minigrid_command",
+    "run_minigrid_unit",
+]
+
+#: Benchmark environment name -> (MiniGrid id, whether it has the noisy-TV tile).
+MINIGRID_ENVS: dict[str, tuple[str, bool]] = {
+    "doorkey": ("MiniGrid-DoorKey-5x5-v0", False),
+    "doorkey-tv": ("MiniGrid-DoorKey-5x5-v0", True),
+}
+#: The arms: the intrinsic reward added to PPO (``none``: PPO alone).
+MINIGRID_ARMS = ("none", "count", "icm", "rnd", "sge-proposed")
+
+
+class NoisyTVTile(gym.ObservationWrapper[Any, Any, Any]):
+    """A noisy TV: one grid tile whose observation is random at every step.
+
+    While the tile at ``cell = (x, y)`` lies in the agent's view, its triple in
+    ``obs["image"]`` (object, colour, state) is replaced by a fresh draw (object from
+    the movable kinds, colour from all six, state 0) at every step. The grid itself
+    is unchanged, so the task is the same; only the observation is unpredictable. The
+    draws come from a generator reseeded by ``reset(seed=s)``.
+
+    Args:
+        env: a MiniGrid env with its default Dict observation.
+        cell: ``(x, y)`` of the tile (default: bottom-left inner cell).
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], cell: tuple[int, int] | None = None) -> None:
+        super().__init__(env)
+        self.cell = cell
+        self._rng = np.random.default_rng(0)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the env; a seed also reseeds the TV."""
+        if seed is not None:
+            self._rng = np.random.default_rng([seed, 7])
+        return super().reset(seed=seed, options=options)
+
+    def observation(self, observation: Any) -> Any:
+        """``observation`` with the TV tile's triple redrawn when it is in view."""
+        base: Any = self.env.unwrapped
+        x, y = self.cell if self.cell is not None else (1, int(base.height) - 2)
+        where = base.relative_coords(x, y)
+        if where is None:
+            return observation
+        image = np.array(observation["image"], copy=True)
+        # object kinds 4-8 (door, key, ball, box, goal), any colour, state 0
+        image[where[0], where[1]] = (
+            self._rng.integers(4, 9),
+            self._rng.integers(0, 6),
+            0,
+        )
+        return {**observation, "image": image}
+
+
+@dataclass(frozen=True)
+class MiniGridBenchConfig:
+    """One run of the MiniGrid benchmark (the defaults are the pre-registered design).
+
+    Attributes:
+        envs: benchmark environments, keys of :data:`MINIGRID_ENVS`.
+        arms: arms, from :data:`MINIGRID_ARMS`.
+        seeds: seeds per (env, arm) (>= 2 for a CI).
+        seed0: first seed; the seeds are ``seed0 .. seed0 + seeds - 1``.
+        frames: environment frames per unit (over all ``n_envs``).
+        n_envs: parallel envs per PPO (a ``DummyVecEnv``).
+        n_steps: PPO rollout length per env.
+        weight: weight of the intrinsic reward (every arm but ``none``).
+        sge_inputs: MotionSensor readings per action (SGE's inputs).
+        sge_noise: MotionSensor noise std.
+        sge_predictor: SGE's predictor name (the paper's is ``"svr"``).
+        threshold: success rate that ``frames_to_threshold`` waits for.
+        window: episodes in the rolling success rate.
+    """
+
+    envs: tuple[str, ...] = ("doorkey", "doorkey-tv")
+    arms: tuple[str, ...] = MINIGRID_ARMS
+    seeds: int = 5
+    seed0: int = 0
+    frames: int = 60_000
+    n_envs: int = 4
+    n_steps: int = 128
+    weight: float = 0.1
+    sge_inputs: int = 20
+    sge_noise: float = 0.05
+    sge_predictor: str = "svr"
+    threshold: float = 0.8
+    window: int = 20
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("envs", tuple(MINIGRID_ENVS)), ("arms", MINIGRID_ARMS)):
+            values = getattr(self, name)
+            if not values or any(v not in allowed for v in values):
+                raise ConfigError(f"{name} must be a non-empty subset of {allowed}, got {values!r}")
+        check_int("seeds", self.seeds, minimum=1)
+        check_int("seed0", self.seed0, minimum=0)
+        check_int("n_envs", self.n_envs, minimum=1)
+        check_int("n_steps", self.n_steps, minimum=1)
+        check_int("frames", self.frames, minimum=self.n_envs * self.n_steps)
+        check_positive("weight", self.weight)
+        check_int("sge_inputs", self.sge_inputs, minimum=1)
+        check_positive("sge_noise", self.sge_noise, allow_zero=True)
+        check_interval("threshold", self.threshold, 0.0, 1.0, low_open=True)
+        check_int("window", self.window, minimum=1)
+
+    @classmethod
+    def smoke(cls, **changes: Any) -> MiniGridBenchConfig:
+        """A tiny budget to check the pipeline (2 seeds, 1,024 frames): no result."""
+        base = cls(seeds=2, frames=1024, n_envs=2, n_steps=128, sge_predictor="last")
+        return replace(base, **changes)
+
+
+def make_minigrid_env(env_name: str, cfg: MiniGridBenchConfig, seed: int) -> gym.Env[Any, Any]:
+    """One benchmark env: MiniGrid (+ noisy TV) + MotionSensor + ImgObsWrapper."""
+    from minigrid.wrappers import ImgObsWrapper
+
+    from sgeval.adapters import MotionSensor
+
+    env_id, tv = MINIGRID_ENVS[env_name]
+    env: gym.Env[Any, Any] = gym.make(env_id)
+    if tv:
+        env = NoisyTVTile(env)
+    env = MotionSensor(env, n_inputs=cfg.sge_inputs, noise=cfg.sge_noise, seed=seed)
+    return ImgObsWrapper(env)
+
+
+def _module(arm: str, cfg: MiniGridBenchConfig) -> Any:
+    """The callback's module for ``arm``: a class or a zero-argument factory."""
+    from sgeval.rewards import CountReward, ICMReward, RNDReward, SGEReward
+
+    if arm == "count":
+        return CountReward
+    if arm == "icm":
+        return ICMReward
+    if arm == "rnd":
+        return RNDReward
+    return functools.partial(SGEReward, "proposed", predictor=cfg.sge_predictor)
+
+
+def episode_metrics(
+    ends: list[tuple[int, bool]], frames: int, threshold: float, window: int
+) -> dict[str, float]:
+    """``success_rate`` and ``frames_to_threshold`` of one unit.
+
+    Args:
+        ends: ``(frame, success)`` of each episode end, in order.
+        frames: the unit's budget.
+        threshold, window: see :class:`MiniGridBenchConfig`.
+
+    Example:
+        >>> episode_metrics([(10, False), (20, True), (30, True)], 35, 0.5, 2)
+        {'success_rate': 1.0, 'frames_to_threshold': 20.0, 'episodes': 3.0}
+    """
+    late = [s for f, s in ends if f > 0.8 * frames]
+    reached = float(frames)
+    for i in range(len(ends)):
+        recent = [s for _, s in ends[max(0, i - window + 1) : i + 1]]
+        if len(recent) >= min(window, i + 1) and np.mean(recent) >= threshold:
+            reached = float(ends[i][0])
+            break
+    return {
+        "success_rate": float(np.mean(late)) if late else 0.0,
+        "frames_to_threshold": reached,
+        "episodes": float(len(ends)),
+    }
+
+
+def run_minigrid_unit(
+    env_name: str, arm: str, seed: int, cfg: MiniGridBenchConfig
+) -> dict[str, float]:
+    """Train PPO on one (env, arm, seed); returns :func:`episode_metrics` plus seconds."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from sgeval.integrations.sb3 import IntrinsicRewardCallback
+
+    torch.set_num_threads(1)
+    start = time.perf_counter()
+    venv = make_vec_env(
+        lambda: make_minigrid_env(env_name, cfg, seed), n_envs=cfg.n_envs, seed=seed
+    )
+    ends: list[tuple[int, bool]] = []
+
+    class Episodes(BaseCallback):
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                if "episode" in info:  # SB3's Monitor: MiniGrid pays > 0 only on success
+                    ends.append((self.num_timesteps, float(info["episode"]["r"]) > 0))
+            return True
+
+    callbacks: list[Any] = [Episodes()]
+    if arm != "none":
+        callbacks.append(IntrinsicRewardCallback(_module(arm, cfg), weight=cfg.weight))
+    model = PPO("MlpPolicy", venv, n_steps=cfg.n_steps, seed=seed, device="cpu", verbose=0)
+    model.learn(cfg.frames, callback=callbacks)
+    venv.close()
+    out = episode_metrics(ends, cfg.frames, cfg.threshold, cfg.window)
+    out["seconds"] = time.perf_counter() - start
+    return out
+
+
+def run_minigrid_benchmark(cfg: MiniGridBenchConfig, out_dir: str | Path) -> dict[str, Any]:
+    """Run every unit (serially, in a fixed order) and write ``summary.json``.
+
+    Returns:
+        ``{"config", "units": [...], "summary": {env: {arm: {metric: mean_ci}}},
+        "wall_time_s"}``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    units = []
+    for env_name in cfg.envs:
+        for arm in cfg.arms:
+            for seed in range(cfg.seed0, cfg.seed0 + cfg.seeds):
+                metrics = run_minigrid_unit(env_name, arm, seed, cfg)
+                units.append({"env": env_name, "arm": arm, "seed": seed, **metrics})
+    summary: dict[str, Any] = {}
+    for env_name in cfg.envs:
+        for arm in cfg.arms:
+            rows = [u for u in units if u["env"] == env_name and u["arm"] == arm]
+            summary.setdefault(env_name, {})[arm] = {
+                key: (mean_ci([r[key] for r in rows]) if len(rows) >= 2 else {"mean": rows[0][key]})
+                for key in ("success_rate", "frames_to_threshold")
+            }
+    result = {
+        "config": asdict(cfg),
+        "units": units,
+        "summary": summary,
+        "wall_time_s": time.perf_counter() - start,
+    }
+    (out / "summary.json").write_text(json.dumps(result, indent=2, default=list))
+    return result
+
+
+def add_minigrid_parser(bench_subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``bench minigrid`` to the ``bench`` subparsers."""
+    p = bench_subparsers.add_parser(
+        "minigrid", help="MiniGrid DoorKey-5x5 (+ noisy TV): PPO with none/count/icm/rnd/sge"
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seeds", type=positive_int, help="seeds per (env, arm) (default 5)")
+    p.add_argument("--seed", type=int, default=None, help="first seed (default 0)")
+    p.add_argument("--frames", type=positive_int, help="frames per unit (default 60000)")
+    p.add_argument("--arms", nargs="+", choices=MINIGRID_ARMS, help="arms (default all)")
+    p.add_argument("--envs", nargs="+", choices=tuple(MINIGRID_ENVS), help="envs (default all)")
+    p.add_argument("--smoke", action="store_true", help="tiny budget: checks the pipeline only")
+    return p
+
+
+def run_minigrid_command(args: argparse.Namespace) -> int:
+    """Run ``sgeval bench minigrid``; prints the summary and the wall time."""
+    changes: dict[str, Any] = {}
+    for opt, key in (("seeds", "seeds"), ("seed", "seed0"), ("frames", "frames")):
+        if getattr(args, opt, None) is not None:
+            changes[key] = getattr(args, opt)
+    for opt in ("arms", "envs"):
+        if getattr(args, opt, None):
+            changes[opt] = tuple(getattr(args, opt))
+    try:
+        cfg = MiniGridBenchConfig.smoke(**changes) if args.smoke else MiniGridBenchConfig(**changes)
+        result = run_minigrid_benchmark(cfg, args.out)
+    except ConfigError as exc:
+        print(f"sgeval: error: {exc}", file=sys.stderr)
+        return 2
+    for env_name, arms in result["summary"].items():
+        for arm, metrics in arms.items():
+            cells = ", ".join(f"{k} {v['mean']:.3g}" for k, v in metrics.items())
+            print(f"{env_name:11s} {arm:13s} {cells}")
+    print(f"{len(result['units'])} units in {result['wall_time_s']:.1f} s; folder: {args.out}")
+    return 0
