@@ -4,39 +4,62 @@
 # script again, in this session or a later one, and it skips the finished units.
 #
 #   bash studies/table9_family.sh [OUT] [JOBS]   (default OUT=studies/table9_family, JOBS=2)
+#   python studies/summarize_family.py [OUT]     (the tables of docs/reproduction.md)
 #
-# The order below is not part of the design (results do not depend on it): the
-# informative readings run first, the literal one, where nothing converges and every unit
+# One run folder per (reading, layout), so that the study can stop anywhere and the
+# order can put the informative runs first; the order is not part of the design (no
+# result depends on it). The literal reading, where nothing converges and every unit
 # costs the full 80,000 actions, runs last.
 #
-# Each step's folder gets report.md with the claim tests per layout. A resume under a
-# different commit needs --allow-code-change: pass it (ALLOW=1) only when
-# `git diff OLD NEW -- src/sgeval/predictors src/sgeval/experiments/units.py
-# src/sgeval/evaluators src/sgeval/formulas src/sgeval/envs src/sgeval/agents` is empty,
-# which the pre-registration requires.
+# A resume under a different commit needs --allow-code-change: pass it (ALLOW=1) only
+# when `git diff OLD NEW -- src/sgeval/predictors src/sgeval/evaluators src/sgeval/formulas
+# src/sgeval/envs src/sgeval/agents src/sgeval/experiments/units.py` shows no change of
+# arithmetic, which the pre-registration requires.
 set -euo pipefail
 OUT=${1:-studies/table9_family}
 JOBS=${2:-2}
 SGEVAL=${SGEVAL:-sgeval}
 EXTRA=()
 if [[ "${ALLOW:-0}" == 1 ]]; then EXTRA+=(--allow-code-change); fi
-LAYOUTS=default,variant-never-wall,variant-corridor-start,seed-0,seed-1,seed-2,seed-3,seed-4,seed-5,seed-6,seed-7
-COMMON=(--experiment table9 --engine fast --seeds 3 --trials 800 --switch-after 400 --jobs "$JOBS" --no-progress "${EXTRA[@]}")
+COMMON=(--experiment table9 --seeds 3 --trials 800 --switch-after 400 --jobs "$JOBS" --no-progress "${EXTRA[@]}")
+OTHERS=(variant-corridor-start seed-0 seed-1 seed-2 seed-3 seed-4 seed-5 seed-6 seed-7)
 
-# 1. The family: 11 layouts x 3 readings x 3 methods x 3 seeds = 297 units.
-"$SGEVAL" sweep "${COMMON[@]}" --grid layout=$LAYOUTS --grid A14=per-action --out "$OUT/A14-per-action"
-"$SGEVAL" sweep "${COMMON[@]}" --grid layout=$LAYOUTS --grid A12=weight-0.5 --out "$OUT/A12-weight-0.5"
+family() {  # family READING LAYOUT   (READING: literal, or ID=reading)
+  local reading=$1 layout=$2 grid=()
+  [[ "$reading" != literal ]] && grid=(--grid "$reading")
+  "$SGEVAL" sweep "${COMMON[@]}" --engine fast --grid "layout=$layout" "${grid[@]}" \
+    --out "$OUT/family/${reading/=/-}/$layout"
+}
 
-# 2. Counterfactuals on layout default, prototype and proposed (2 arms x 2 readings x 6 runs).
-CF=(--grid layout=default --methods prototype proposed)
+counterfactual() {  # counterfactual READING ARM FLAG...
+  local reading=$1 arm=$2
+  shift 2
+  "$SGEVAL" sweep "${COMMON[@]}" --engine fast --grid layout=default --grid "$reading" \
+    --methods prototype proposed "$@" --out "$OUT/counterfactual/${reading/=/-}/$arm"
+}
+
+# 1. The counterfactuals' baselines and arms (layout default; never-wall is an arm too).
 for reading in A14=per-action A12=weight-0.5; do
-  tag=${reading/=/-}
-  "$SGEVAL" sweep "${COMMON[@]}" "${CF[@]}" --grid "$reading" --epsilon-after-switch 0.1 --out "$OUT/cf-eps-0.1-$tag"
-  "$SGEVAL" sweep "${COMMON[@]}" "${CF[@]}" --grid "$reading" --reset-changed-q --out "$OUT/cf-reset-q-$tag"
+  family "$reading" default
+done
+for reading in A14=per-action A12=weight-0.5; do
+  counterfactual "$reading" eps-0.1 --epsilon-after-switch 0.1
+  counterfactual "$reading" reset-q --reset-changed-q
+  family "$reading" variant-never-wall
 done
 
-# 3. Exact-engine check: layout default, A14=per-action, the 9 units again with --engine exact.
-"$SGEVAL" sweep "${COMMON[@]/fast/exact}" --grid layout=default --grid A14=per-action --out "$OUT/exact-check"
+# 2. The rest of the family under the two readings that converge on layout a.
+for layout in "${OTHERS[@]}"; do
+  for reading in A14=per-action A12=weight-0.5; do
+    family "$reading" "$layout"
+  done
+done
+
+# 3. The exact-engine check: layout default, A14=per-action, the 9 units with --engine exact.
+"$SGEVAL" sweep "${COMMON[@]}" --engine exact --grid layout=default --grid A14=per-action \
+  --out "$OUT/exact-check"
 
 # 4. The literal reading of the family (the most expensive step).
-"$SGEVAL" sweep "${COMMON[@]}" --grid layout=$LAYOUTS --out "$OUT/literal"
+for layout in default variant-never-wall "${OTHERS[@]}"; do
+  family literal "$layout"
+done

@@ -47,6 +47,7 @@ from sgeval._validation import check_choice, check_int, check_positive
 from sgeval.audit import cells, lp
 from sgeval.audit.bounds import ZONE_AMPLITUDES, dg_band, dg_box, magnitude_range
 from sgeval.errors import ConfigError, describe
+from sgeval.evaluators import METHODS
 from sgeval.evaluators.constants import (
     REGISTER,
     PreviousConstants,
@@ -70,7 +71,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-METHODS = ("previous", "prototype", "proposed")
 #: The six moments per zone, in the LP's row order.
 MOMENTS = tuple(f"{m}.{k}" for m in METHODS for k in ("mean", "sq"))
 #: ``"ES=ET=1"`` (continuous i.i.d. input) or ``"free"`` (the ranges of Eqs. 1-3, 7-8).

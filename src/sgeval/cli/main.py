@@ -32,10 +32,9 @@ from typing import Any
 
 from sgeval.cli.argtypes import nonnegative_int, number, positive_int
 from sgeval.errors import ConfigError, SGEvalError
+from sgeval.evaluators import METHODS
 
 __all__ = ["build_parser", "main", "usable_cores"]
-
-METHODS = ("previous", "prototype", "proposed")
 
 
 def _grid_item(text: str) -> tuple[str, tuple[str, ...]]:
@@ -137,7 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--debug", action="store_true", help="show a traceback for every error, not one line"
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    from sgeval import __version__
+
+    parser.add_argument("--version", action="version", version=f"sgeval {__version__}")
+    sub = parser.add_subparsers(dest="command")
 
     rep = sub.add_parser("reproduce", help="reproduce Table 5, Table 9, or both quickly")
     rsub = rep.add_subparsers(dest="target", required=True)
@@ -344,6 +346,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command is None:  # a bare `sgeval`: the help, not an error
+        parser.print_help()
+        return 0
     try:
         if args.command == "reproduce":
             return _reproduce(args)

@@ -23,9 +23,12 @@ from sgeval.predictors.simple import LastValuePredictor, MeanPredictor
 
 __all__ = [
     "PREDICTORS",
+    "KRRPredictor",
     "LastValuePredictor",
     "MeanPredictor",
     "Predictor",
+    "RLSPredictor",
+    "SVRPredictor",
     "make_predictor",
     "predict_sequence",
 ]
@@ -38,6 +41,18 @@ PREDICTORS: dict[str, tuple[str, str]] = {
     "last": ("sgeval.predictors.simple", "LastValuePredictor"),
     "mean": ("sgeval.predictors.simple", "MeanPredictor"),
 }
+
+
+_LAZY = {"SVRPredictor": "svr", "KRRPredictor": "krr", "RLSPredictor": "rls"}
+
+
+def __getattr__(name: str) -> Any:
+    """``SVRPredictor``, ``KRRPredictor`` and ``RLSPredictor`` on first use (PEP 562), so
+    that importing the package compiles no numba code."""
+    if name in _LAZY:
+        module, cls = PREDICTORS[_LAZY[name]]
+        return getattr(importlib.import_module(module), cls)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def make_predictor(name: str, **options: Any) -> Any:

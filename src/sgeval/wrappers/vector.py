@@ -7,12 +7,19 @@ from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
+from gymnasium.vector.utils import iterate
 from numpy.typing import NDArray
 
 from sgeval.errors import ConfigError, LifecycleError, describe
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
-from sgeval.wrappers._obs import flatten_single, flatten_vector
-from sgeval.wrappers.single import check_wrapper_args
+from sgeval.wrappers._obs import check_encodable, flatten_single, flatten_vector, needs_flatten
+from sgeval.wrappers.single import (
+    ModuleSpec,
+    bind_module,
+    build_module,
+    check_wrapper_args,
+    release_module,
+)
 
 __all__ = ["VectorIntrinsicRewardWrapper", "unbatch_info"]
 
@@ -78,12 +85,26 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
     reset calls ``module.reset(seed, n_envs=num_envs)`` (with a list of seeds, the
     first one).
 
-    Observations of structured spaces (Dict, Tuple, ...) reach the module flattened,
-    as in :class:`~sgeval.wrappers.IntrinsicRewardWrapper`.
+    ``module`` is an :class:`~sgeval.rewards.IntrinsicReward` instance, or a class or
+    zero-argument factory (:func:`~sgeval.wrappers.build_module`, on the sub-envs'
+    ``single_observation_space`` and ``single_action_space``). The one module keeps one
+    evaluator per sub-env. An instance already used by another live wrapper (vector or
+    single) raises a :class:`~sgeval.errors.ConfigError` showing the factory form;
+    :meth:`close` frees it.
+
+    Observations, as in :class:`~sgeval.wrappers.IntrinsicRewardWrapper`, per sub-env:
+    a module that reads them (``module.reads_observations``) gets array spaces as they
+    are and Dict / Tuple ones flattened, and a space with no array form (Text, Graph,
+    Sequence, MiniGrid's mission) raises a one-line ``ConfigError`` at construction
+    (:func:`~sgeval.wrappers.check_encodable`). A module that does not read them (SGE)
+    gets no flattening (``next_obs`` holds a placeholder ``0.0`` for structured spaces).
+    Either way ``batch.env_next_obs[0][i]`` is sub-env ``i``'s own next observation
+    (its true final obs where it finished, in ``SAME_STEP`` mode): what
+    ``SGEReward(sensor_fn=...)`` reads.
 
     Args:
         env: the vector environment.
-        module: the intrinsic reward.
+        module: the intrinsic reward: an instance, a class or a zero-argument factory.
         weight: multiplies the module's output (finite).
         update_every: vector steps between calls to ``module.update`` (>= 1).
         sensor_key: info key of the sensor inputs.
@@ -93,7 +114,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
     def __init__(
         self,
         env: VectorEnv[Any, Any, Any],
-        module: IntrinsicReward,
+        module: ModuleSpec,
         weight: float = 1.0,
         *,
         update_every: int = 1,
@@ -102,11 +123,15 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
     ) -> None:
         if not isinstance(env, VectorEnv):
             raise ConfigError(f"env must be a gymnasium.vector.VectorEnv, got {describe(env)}")
-        super().__init__(env)
+        built = build_module(module, env.single_observation_space, env.single_action_space)
         self.weight, self.update_every = check_wrapper_args(
-            module, weight, update_every, sensor_key, reseed_module
+            built, weight, update_every, sensor_key, reseed_module
         )
-        self.module = module
+        if built.reads_observations:
+            check_encodable(env.single_observation_space, type(built).__name__)
+        bind_module(built, self)
+        super().__init__(env)
+        self.module: IntrinsicReward = built
         self.sensor_key = sensor_key
         self.reseed_module = reseed_module
         mode = env.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
@@ -125,7 +150,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
         if not self.module.ready or (seeded and self.reseed_module):
             self.module.reset(first_seed, n_envs=self.num_envs)  # type: ignore[arg-type]
             self._pending = []
-        arr = flatten_vector(self.observation_space, self.single_observation_space, obs)
+        arr = self._module_obs(obs)
         mask = None if options is None else options.get("reset_mask")
         if mask is not None and self._obs is not None:
             mask = np.asarray(mask, dtype=np.bool_)
@@ -146,14 +171,15 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
             valid = ~self._autoreset
         else:
             valid = np.ones(n, dtype=np.bool_)
-        space = self.single_observation_space
-        flat_next = flatten_vector(self.observation_space, space, next_obs)
-        real_next = flat_next.copy()
+        module_next = self._module_obs(next_obs)
+        real_next = module_next.copy()
+        env_next = list(iterate(self.observation_space, next_obs))
         env_infos = [unbatch_info(infos, i, n) for i in range(n)]
         if self.autoreset_mode == AutoresetMode.SAME_STEP and "final_obs" in infos:
             finished = np.asarray(infos.get("_final_obs", np.zeros(n, dtype=np.bool_)))
             for i in np.flatnonzero(finished):
-                real_next[i] = flatten_single(space, infos["final_obs"][i])
+                env_next[i] = infos["final_obs"][i]
+                real_next[i] = self._module_obs_single(env_next[i])
                 env_infos[i] = dict(env_infos[i].get("final_info", {}))
         batch = TransitionBatch(
             obs=self._obs[None],
@@ -162,6 +188,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
             sensors=self._sensors(env_infos, valid),
             infos=[env_infos],
             valid=valid[None],
+            env_next_obs=[env_next],
         )
         intrinsic = self.weight * self.module.compute(batch)[0]
         components = {key: val[0] for key, val in self.module.components.items()}
@@ -169,7 +196,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
         if len(self._pending) >= self.update_every:
             self.module.update(TransitionBatch.concatenate(self._pending))
             self._pending = []
-        self._obs = flat_next
+        self._obs = module_next
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             self._autoreset = np.logical_or(terminations, truncations)
         infos = dict(infos)
@@ -181,6 +208,27 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
             comp_info[key], comp_info["_" + key] = val, valid.copy()
         infos[self.module.name], infos["_" + self.module.name] = comp_info, valid.copy()
         return next_obs, rewards + intrinsic, terminations, truncations, infos
+
+    def _module_obs(self, obs: Any) -> NDArray[Any]:
+        """A batch of observations as the module sees it, shape ``(n_envs, ...)`` (a copy)."""
+        space = self.single_observation_space
+        if self.module.reads_observations:
+            return np.asarray(flatten_vector(self.observation_space, space, obs))
+        if needs_flatten(space):
+            return np.zeros(self.num_envs, dtype=np.float64)
+        return np.array(obs, copy=True)
+
+    def _module_obs_single(self, obs: Any) -> Any:
+        """One sub-env's observation as the module sees it."""
+        space = self.single_observation_space
+        if self.module.reads_observations:
+            return flatten_single(space, obs)
+        return np.float64(0.0) if needs_flatten(space) else np.array(obs, copy=True)
+
+    def close(self, **kwargs: Any) -> None:
+        """Close the envs and free the module for another wrapper."""
+        release_module(self.module, self)
+        super().close(**kwargs)
 
     def _sensors(
         self, env_infos: list[dict[str, Any]], valid: NDArray[np.bool_]

@@ -1,0 +1,190 @@
+"""Summarise the pre-registered Table 9 family study (``studies/table9_family.sh``).
+
+    python studies/summarize_family.py [OUT]        (default OUT=studies/table9_family)
+
+Prints Markdown: per reading, the claim tests on every finished layout and how many
+layouts each claim holds on; the counterfactual arms against their baselines with the
+pre-registered verdict rule; the start-room share of visits after the switch (M1); the
+exact-engine check. Folders whose units are not all finished are listed as pending.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sgeval.envs.layouts import Layout
+from sgeval.experiments import load_experiment
+from sgeval.experiments.claims import CLAIMS, claims_by_option_set, claims_markdown
+from sgeval.experiments.tables import markdown_table
+from sgeval.experiments.units import make_grid
+
+READINGS = ("A14-per-action", "A12-weight-0.5", "literal")
+LAYOUTS = (
+    "default",
+    "variant-never-wall",
+    "variant-corridor-start",
+    *(f"seed-{k}" for k in range(8)),
+)
+ARMS = ("baseline", "eps-0.1", "reset-q", "never-wall")
+RECONVERGED = 30.0  # mean actions per trial over trials 701-800, pre-registered
+
+
+def _load(folder: Path) -> Any | None:
+    if not (folder / "summary.json").exists():
+        return None
+    return load_experiment(folder)
+
+
+def _claims(result: Any) -> dict[str, Any]:
+    base = result.config.base
+    claims = claims_by_option_set(
+        result.table("trials"),
+        trials=base.trials,
+        switch_after=base.switch_after,
+        methods=base.methods,
+    )
+    return next(iter(claims.values()))
+
+
+def family_section(out: Path) -> list[str]:
+    lines = ["## The family: claim tests per layout", ""]
+    for reading in READINGS:
+        claims: dict[str, Any] = {}
+        pending = []
+        for layout in LAYOUTS:
+            result = _load(out / "family" / reading / layout)
+            if result is None:
+                pending.append(layout)
+            else:
+                claims[layout] = _claims(result)
+        lines += [f"### Reading `{reading}`", ""]
+        if claims:
+            lines += [claims_markdown(claims).replace("option sets", "layouts"), ""]
+        lines += [f"Pending layouts: {', '.join(pending) or 'none'}.", ""]
+    return lines
+
+
+def _start_room(layout: Layout) -> set[tuple[int, int]]:
+    """The connected small-vibration cells around S (the calm start room)."""
+    seen = {layout.start}
+    todo = deque([layout.start])
+    while todo:
+        r, c = todo.popleft()
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            n = (r + dr, c + dc)
+            if n not in seen and not layout.is_wall(n) and layout.vibration_at(n) == "s":
+                seen.add(n)
+                todo.append(n)
+    return seen
+
+
+def _runs(result: Any) -> dict[tuple[str, int], dict[str, float]]:
+    """(method, seed) -> W2 mean actions and the start-room share of visits on layout b."""
+    base = result.config.base
+    layouts = make_grid(base).layouts
+    room = {layouts[-1].index(c) for c in _start_room(layouts[-1])}
+    trials = result.table("trials")
+    snaps = result.table("snapshots")
+    out = {}
+    for method in base.methods:
+        for seed in base.seed_list:
+            sel = (trials["method"] == method) & (trials["seed"] == seed)
+            acts = trials["actions"][sel][np.argsort(trials["trial"][sel])]
+            w2 = float(acts[700:800].mean())
+            s = (snaps["method"] == method) & (snaps["seed"] == seed) & (snaps["trial"] > 401)
+            visits = snaps["visits"][s]
+            in_room = np.isin(snaps["state"][s], list(room))
+            share = float(visits[in_room].sum() / max(visits.sum(), 1))
+            out[(method, seed)] = {"w2": w2, "room": share}
+    return out
+
+
+def counterfactual_section(out: Path) -> list[str]:
+    lines = ["## Counterfactuals: why agents do not re-converge", ""]
+    for reading in ("A14-per-action", "A12-weight-0.5"):
+        folders = {
+            "baseline": out / "family" / reading / "default",
+            "eps-0.1": out / "counterfactual" / reading / "eps-0.1",
+            "reset-q": out / "counterfactual" / reading / "reset-q",
+            "never-wall": out / "family" / reading / "variant-never-wall",
+        }
+        runs = {arm: (_load(f), f) for arm, f in folders.items()}
+        lines += [f"### Reading `{reading}`", ""]
+        if runs["baseline"][0] is None:
+            lines += ["Baseline pending.", ""]
+            continue
+        base_runs = _runs(runs["baseline"][0])
+        keys = [k for k in base_runs if k[0] in ("prototype", "proposed")]
+        failing = [k for k in keys if base_runs[k]["w2"] > RECONVERGED]
+        header = ["arm", *[f"{m} seed {s}" for m, s in keys], "re-converged / failing", "verdict"]
+        rows = []
+        for arm in ARMS:
+            result = runs[arm][0]
+            if result is None:
+                rows.append([arm, *["pending"] * len(keys), "-", "-"])
+                continue
+            mine = _runs(result)
+            cells = [
+                f"{mine[k]['w2']:.1f} (room {mine[k]['room']:.2f})" if k in mine else "-"
+                for k in keys
+            ]
+            fixed = sum(mine[k]["w2"] <= RECONVERGED for k in failing if k in mine)
+            if arm == "baseline":
+                verdict = "-"
+            elif not failing:
+                verdict = "no failing baseline run"
+            elif 2 * fixed >= len(failing):
+                verdict = "supported"
+            elif fixed == 0:
+                verdict = "refuted"
+            else:
+                verdict = "weak"
+            rows.append([arm, *cells, f"{fixed} / {len(failing)}", verdict])
+        lines += [
+            "Mean actions per trial over trials 701-800 (<= 30: re-converged) and, in "
+            "brackets, the share of visits after trial 401 spent in the calm start room.",
+            "",
+            markdown_table(header, rows),
+            "",
+        ]
+    return lines
+
+
+def exact_section(out: Path) -> list[str]:
+    lines = ["## Exact-engine check", ""]
+    exact = _load(out / "exact-check")
+    fast = _load(out / "family" / "A14-per-action" / "default")
+    if exact is None or fast is None:
+        return [*lines, "Pending.", ""]
+    rows = []
+    for res_e in exact.results:
+        label = ",".join(f"{k}={v}" for k, v in res_e.options)
+        res_f = fast.result(res_e.method, res_e.seed, label)
+        rows.append(
+            [
+                res_e.method,
+                res_e.seed,
+                int(res_f.tables["trials"]["actions"].sum()),
+                int(res_e.tables["trials"]["actions"].sum()),
+            ]
+        )
+    header = ["method", "seed", "total, fast", "total, exact"]
+    return [*lines, markdown_table(header, rows), ""]
+
+
+def main(argv: list[str]) -> int:
+    out = Path(argv[1]) if len(argv) > 1 else Path("studies/table9_family")
+    lines = [f"# Table 9 family study ({out})", ""]
+    lines += family_section(out) + counterfactual_section(out) + exact_section(out)
+    lines += [f"Claims: {', '.join(CLAIMS)} (see docs/reproduction.md)."]
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv))
