@@ -364,7 +364,7 @@ def test_summary_schema_and_report(tmp_path: Path) -> None:
     res = run_benchmark(cfg, tmp_path, progress=False)
     data = json.loads((tmp_path / "summary.json").read_text())
     assert data == res.summary
-    assert list(data) == ["noisy_tv"]
+    assert list(data) == ["noisy_tv", "built_from"]  # built_from: the units used (issue 11)
     assert list(data["noisy_tv"]) == ["none", "count"]
     for per in data["noisy_tv"].values():
         assert list(per) == list(METRICS["noisy_tv"])

@@ -1,5 +1,5 @@
 """Run-folder integrity: checked unit files, unreadable config.json, OSError, provenance,
-code-change refusal and Ctrl-C with --jobs 2 (issue 11)."""
+code-change refusal and Ctrl-C with --jobs 2, on the local and the Ray backend (issue 11)."""
 
 from __future__ import annotations
 
@@ -292,6 +292,27 @@ def _psutil_children(pid: int) -> list[int]:
         return []
 
 
+def _interrupt(proc: subprocess.Popen[str], presses: int, *, group: bool = False) -> str:
+    """Press Ctrl-C ``presses`` times, to the command or (``group``) to its whole process
+    group as a terminal does, and check the exit: status 130 within 2 s of the first
+    press, the resume hint, no traceback. Returns what it wrote to stderr."""
+    t0 = time.monotonic()
+    for _ in range(presses):
+        if group:
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            proc.send_signal(signal.SIGINT)
+        time.sleep(0.1)
+    rc = proc.wait(timeout=30)
+    elapsed = time.monotonic() - t0
+    err = proc.stderr.read() if proc.stderr else ""
+    assert rc == 130, err
+    assert elapsed < 2.0, elapsed
+    assert "run the same command again to resume" in err
+    assert "Traceback" not in err, err
+    return err
+
+
 @pytest.mark.skipif(not Path("/proc").exists(), reason="needs /proc")
 @pytest.mark.parametrize("presses", [1, 2])
 def test_ctrl_c_with_two_jobs_stops_at_once(tmp_path: Path, presses: int) -> None:
@@ -311,22 +332,68 @@ def test_ctrl_c_with_two_jobs_stops_at_once(tmp_path: Path, presses: int) -> Non
             workers = _psutil_children(proc.pid)
         time.sleep(3.0)  # let them start their units
         workers = _psutil_children(proc.pid)
-        t0 = time.monotonic()
-        for _ in range(presses):
-            proc.send_signal(signal.SIGINT)
-            time.sleep(0.1)
-        rc = proc.wait(timeout=30)
-        elapsed = time.monotonic() - t0
-        err = proc.stderr.read() if proc.stderr else ""
+        _interrupt(proc, presses)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert rc == 130, err
-    assert elapsed < 2.0, elapsed
-    assert "run the same command again to resume" in err
-    assert "Traceback" not in err, err
     deadline = time.monotonic() + 2
     while any(_alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "a worker survived Ctrl-C"
+
+
+def _session(sid: int) -> dict[int, str]:
+    """Live processes of session ``sid`` (pid -> command line). Ray's workers set their
+    own process group but stay in the session of the run that started them."""
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmdline = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, UnicodeDecodeError):
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":  # fields[3]: session id
+            found[int(stat.parent.name)] = cmdline.strip()
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc").exists(), reason="needs /proc")
+@pytest.mark.parametrize("presses", [1, 2])
+def test_ctrl_c_with_ray_stops_at_once(tmp_path: Path, presses: int) -> None:
+    """The same with ``--backend ray``: the running tasks' workers are killed, the local
+    Ray instance is shut down, and no process the run started (raylet, GCS, helpers,
+    workers) survives."""
+    pytest.importorskip("ray")
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "sgeval.cli", "reproduce", "table9", "--out", str(out)]
+    cmd += ["--predictor", "last", "--seeds", "2", "--trials", "300", "--switch-after", "150"]
+    cmd += ["--jobs", "2", "--no-progress", "--backend", "ray"]
+    # its own session: a press of Ctrl-C in a terminal goes to the whole process group,
+    # and the session holds every process the run starts
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 180  # Ray's start-up takes 6-15 s on two shared cores
+        while not any("ray::run_unit" in c for c in _session(proc.pid).values()):
+            if proc.poll() is not None:
+                err = proc.stderr.read() if proc.stderr else ""
+                if "Traceback" in err and "ray/_private" in err:  # Ray itself cannot start
+                    pytest.skip(f"Ray cannot start here: {err.strip().splitlines()[-1]}")
+                pytest.fail(f"the run ended before its units started: {err}")
+            assert time.monotonic() < deadline, "the Ray workers did not start their units"
+            time.sleep(0.2)
+        time.sleep(1.0)  # both units under way
+        started = _session(proc.pid)
+        _interrupt(proc, presses, group=presses > 1)  # 2 presses: as from a terminal
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert any("raylet" in c for c in started.values()), started  # the scan sees Ray
+    deadline = time.monotonic() + 2.0
+    while _session(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _session(proc.pid), f"processes of the run survived Ctrl-C: {_session(proc.pid)}"

@@ -16,12 +16,15 @@ confidence interval (:func:`~sgeval.experiments.bench_stats.mean_ci`).
 Run folder (the reproduction runner's conventions, :mod:`sgeval.experiments.runner`)::
 
     out_dir/
-      config.json     the config, the units and their derived seeds, package versions,
-                      the git commit
-      units/*.npz     one file per finished unit, written atomically (resume reads them)
+      config.json     the config, the units and their derived seeds, and provenance: the
+                      code, package versions, one entry per session
+      units/*.npz     one file per finished unit, written atomically, with its unit id,
+                      seeds, the config's hash and checksums (resume checks them all)
+      rejected/       unit files that failed those checks, moved aside and run again
       trials.csv      one row per episode (trial) of every unit
       summary.json    {"noisy_tv" | "vibration_grid": {method: {metric: {"mean", "ci95",
-                      "std", "n", "per_seed"}}}}
+                      "std", "n", "per_seed"}}}, "built_from": [{"unit_id",
+                      "arrays_sha256"}]}
       report.md, bench_metrics.png, bench_actions.png
 
 Results do not depend on ``jobs``: every unit is a pure function of (config, method,
@@ -60,17 +63,23 @@ from sgeval.experiments.bench_loop import ALL_METHODS, UnitParams, run_unit, uni
 from sgeval.experiments.bench_stats import summarize_metrics
 from sgeval.experiments.config import FrozenMap, _check_bool, _ConfigBase, _set
 from sgeval.experiments.runner import (
-    _atomic_write,
-    _concat,
-    _csv_bytes,
-    _git_commit,
-    _json_bytes,
-    _load_unit,
-    _prepare,
-    package_versions,
+    built_from,
+    concat_tables,
+    csv_bytes,
+    load_checked_units,
     run_resumable,
 )
-from sgeval.experiments.store import stop_pool, worker_init
+from sgeval.experiments.store import (
+    atomic_write,
+    finish_session,
+    json_bytes,
+    package_versions,
+    prepare_folder,
+    read_config_json,
+    run_folder,
+    stop_pool,
+    worker_init,
+)
 from sgeval.experiments.units import UnitResult
 
 __all__ = [
@@ -518,6 +527,7 @@ def run_benchmark(
     jobs: int = 1,
     progress: bool = True,
     report: bool = True,
+    allow_code_change: bool = False,
 ) -> BenchResult:
     """Run (or resume) a benchmark and write its folder.
 
@@ -529,10 +539,23 @@ def run_benchmark(
         jobs: parallel worker processes, >= 1 (1: in this process).
         progress: show tqdm bars (over units; over episodes too when ``jobs == 1``).
         report: also write ``report.md`` and the plots.
+        allow_code_change: resume a folder last run with another commit or other
+            uncommitted changes (refused by default); the session records it.
+
+    The folder gets the reproduction runner's checks (:mod:`sgeval.experiments.store`):
+    every unit file found on resume is checked against this run and moved into
+    ``rejected/`` (and run again) when it fails, ``config.json`` records the code,
+    versions and sessions, and ``summary.json`` lists the units it was built from.
 
     Returns:
         The :class:`BenchResult`; the same results for any ``jobs`` and any number of
         interruptions.
+
+    Raises:
+        ConfigError: a bad argument, a folder holding another config or an unreadable
+            ``config.json``, or a folder last run with other code (see
+            ``allow_code_change``).
+        OSError: a file cannot be written, naming the path and the cause.
     """
     if not isinstance(config, NoisyTVConfig | VibrationGridBenchConfig):
         raise ConfigError(
@@ -541,12 +564,12 @@ def run_benchmark(
     jobs = check_int("jobs", jobs, minimum=1)
     _check_bool("progress", progress)
     _check_bool("report", report)
+    _check_bool("allow_code_change", allow_code_change)
     start = time.perf_counter()
     units = make_bench_units(config)
     _check_available(config)
-    out = Path(out_dir)
+    out = run_folder(out_dir)
     units_dir = out / "units"
-    units_dir.mkdir(parents=True, exist_ok=True)
     header = {"experiment": config.benchmark, "config": config.to_dict()}
     record = {
         "units": [
@@ -564,10 +587,9 @@ def run_benchmark(
             "child's generate_state(1)[0]; independent of the method"
         ),
         "ci": "95% Student t-interval over seeds: mean +- t(0.975, n-1) * s / sqrt(n), ddof=1",
-        "versions": package_versions(("torch",)),
-        "git_commit": _git_commit(),
+        "versions": package_versions(),
     }
-    _prepare(out, header, record)
+    content = prepare_folder(out, header, record, allow_code_change=allow_code_change)
     done, n_skipped = run_resumable(
         units,
         units_dir,
@@ -575,12 +597,13 @@ def run_benchmark(
         progress=progress,
     )
     results = tuple(done[u.unit_id] for u in units)
-    summary = summarize_bench(config, results)
+    summary = {**summarize_bench(config, results), "built_from": built_from(units, results)}
     files = {"config": out / "config.json", "units": units_dir}
-    _atomic_write(out / "trials.csv", _csv_bytes(_concat(results, "trials"), gz=False))
+    atomic_write(out / "trials.csv", csv_bytes(concat_tables(results, "trials"), gz=False))
     files["trials"] = out / "trials.csv"
-    _atomic_write(out / "summary.json", _json_bytes(summary))
+    atomic_write(out / "summary.json", json_bytes(summary))
     files["summary"] = out / "summary.json"
+    finish_session(out, content, time.perf_counter() - start, len(units) - n_skipped)
     result = BenchResult(
         config=config,
         out_dir=out,
@@ -600,31 +623,23 @@ def run_benchmark(
 
 
 def load_benchmark(out_dir: str | os.PathLike[str]) -> BenchResult:
-    """Read a finished benchmark folder back (no unit is run, nothing is written).
+    """Read a finished benchmark folder back (no unit is run, nothing is written); every
+    unit file is checked as a resume checks it.
 
     Raises:
-        ConfigError: no ``config.json`` of a benchmark, or unfinished units.
+        ConfigError: no readable ``config.json`` of a benchmark, unfinished units, or a
+            unit file that fails its checks.
     """
-    import json
-
     out = Path(out_dir)
-    path = out / "config.json"
-    if not path.exists():
-        raise ConfigError(f"out_dir {str(out)!r} has no config.json: not a run folder")
-    header = json.loads(path.read_text())
-    kind = header.get("experiment")
+    header = read_config_json(out)
+    kind = header["experiment"]
     if kind not in BENCH_CONFIGS:
         raise ConfigError(f"out_dir {str(out)!r} holds a {kind!r} run, not a benchmark")
     config = BENCH_CONFIGS[kind].from_dict(header["config"])
     units = make_bench_units(config)
-    missing = [u.unit_id for u in units if not (out / "units" / f"{u.unit_id}.npz").exists()]
-    if missing:
-        raise ConfigError(
-            f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
-            "run the benchmark again on this folder to finish them"
-        )
-    results = tuple(_load_unit(out / "units" / f"{u.unit_id}.npz") for u in units)
-    return BenchResult(config, out, tuple(units), results, summarize_bench(config, results))
+    results = load_checked_units(out, header, units, what="benchmark")
+    summary = {**summarize_bench(config, results), "built_from": built_from(units, results)}
+    return BenchResult(config, out, tuple(units), results, summary)
 
 
 # -- command line ------------------------------------------------------------------------
@@ -661,6 +676,12 @@ def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
     p.add_argument("--update-every", type=positive_int, help="actions between module updates")
     p.add_argument("--jobs", type=positive_int, default=1, help="parallel workers (default 1)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    p.add_argument(
+        "--allow-code-change",
+        action="store_true",
+        help="resume a folder last run with another commit or other uncommitted changes "
+        "(recorded in config.json)",
+    )
 
 
 def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -709,7 +730,7 @@ def bench_config_from_args(args: argparse.Namespace) -> BenchConfig:
 def _format_summary(summary: Mapping[str, Any]) -> str:
     from sgeval.experiments.bench_report import summary_markdown
 
-    ((kind, table),) = summary.items()
+    ((kind, table),) = ((k, v) for k, v in summary.items() if k != "built_from")
     return summary_markdown(kind, table)
 
 
@@ -722,7 +743,13 @@ def run_bench_command(args: argparse.Namespace) -> int:
         return run_minigrid_command(args)
     try:
         cfg = bench_config_from_args(args)
-        result = run_benchmark(cfg, args.out, jobs=args.jobs, progress=not args.no_progress)
+        result = run_benchmark(
+            cfg,
+            args.out,
+            jobs=args.jobs,
+            progress=not args.no_progress,
+            allow_code_change=args.allow_code_change,
+        )
     except ConfigError as exc:
         print(f"sgeval: error: {exc}", file=sys.stderr)
         return 2

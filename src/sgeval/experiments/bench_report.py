@@ -19,7 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sgeval.experiments.report import moving_average
-from sgeval.experiments.runner import _atomic_write
+from sgeval.experiments.store import atomic_write as _atomic_write
+from sgeval.experiments.store import save_figure
 from sgeval.experiments.tables import markdown_table
 
 if TYPE_CHECKING:
@@ -107,7 +108,7 @@ def plot_metrics(result: BenchResult, path: Path) -> Path:
         f"{cfg.benchmark}: mean over {cfg.seeds} seeds, 95% t-interval, dots = seeds",
         fontsize=10,
     )
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 
@@ -140,7 +141,7 @@ def plot_actions_per_episode(result: BenchResult, path: Path, *, window: int = 1
     ax.set_ylabel(f"actions (mean over {cfg.seeds} seeds)")
     ax.set_title(f"Actions per episode ({window}-episode moving average; faint: raw mean)")
     ax.legend(fontsize=8, loc="upper right", ncols=2)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 

@@ -194,7 +194,9 @@ def plot_q_heatmaps(
                 ax.set_title(f"{method}, trial {trial}: {title}", fontsize=8)
                 fig.colorbar(image, ax=ax, shrink=0.8)
     fig.suptitle(f"Q-table around the switch (seed {seed}; S square, G star)", fontsize=10)
-    fig.savefig(path, dpi=100)
+    from sgeval.experiments.store import save_figure  # not at the top: store imports units
+
+    save_figure(fig, path, dpi=100)
     return path
 
 
@@ -227,5 +229,7 @@ def plot_q_traces(
             ax.set_ylabel("Q(s, a), mean over seeds")
         ax.legend(fontsize=6, loc="lower right")
     fig.suptitle("Moves into the cells the switch changes (solid: opened, dashed: closed)")
-    fig.savefig(path, dpi=110)
+    from sgeval.experiments.store import save_figure  # not at the top: store imports units
+
+    save_figure(fig, path, dpi=110)
     return path

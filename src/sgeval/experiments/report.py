@@ -27,6 +27,7 @@ from sgeval.errors import ConfigError
 from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
 from sgeval.experiments.paper import PAPER_RESULTS
 from sgeval.experiments.runner import ExperimentResult
+from sgeval.experiments.store import atomic_write, save_figure
 from sgeval.experiments.tables import sweep_markdown, sweep_rows, table5_markdown, table9_markdown
 from sgeval.experiments.units import make_grid
 
@@ -117,7 +118,7 @@ def plot_prediction_error(result: ExperimentResult, path: Path) -> Path:
     ax.set_ylabel("prediction error D")
     ax.set_title(f"Prediction error per input (predictor {cfg.predictor!r}, seed {cfg.seed})")
     ax.legend(loc="upper left", fontsize=8, ncols=4)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 
@@ -138,7 +139,7 @@ def plot_evaluations(result: ExperimentResult, path: Path) -> Path:
         ax.set_title(f"{method}: evaluation {cfg.average} per input", fontsize=10)
     axes[0, 0].legend(loc="lower left", fontsize=8, ncols=4)
     axes[-1, 0].set_xlabel("input number")
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 
@@ -193,7 +194,7 @@ def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int 
     ax.set_ylabel(f"actions (mean over {cfg.seeds} seed(s))")
     ax.set_title(f"Actions per trial (dotted: shortest route {sorted(shortest)})")
     ax.legend(fontsize=8, loc="upper right")
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 
@@ -232,7 +233,7 @@ def plot_routes(result: ExperimentResult, path: Path) -> Path:
             )
             ax.set_xticks([])
             ax.set_yticks([])
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return path
 
 
@@ -449,7 +450,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
         f"Units: {len(result.units)} ({result.n_skipped} found finished, {result.n_run} run)."
     ]
     path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write(path, ("\n".join(lines) + "\n").encode())
     files["report"] = path
     return files
 

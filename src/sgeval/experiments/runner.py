@@ -32,14 +32,14 @@ deviation of repetitions), ``null`` with a single seed.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import gzip
 import io
 import multiprocessing
 import os
-import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,17 +58,18 @@ from sgeval.experiments.store import (
     UnitMismatchError,
     atomic_write,
     check_unit,
-    code_state,
     config_hash,
+    finish_session,
     json_bytes,
     move_aside,
     package_versions,
+    prepare_folder,
     read_config_json,
-    read_unit,
+    run_folder,
+    sigint_ignored,
     stop_pool,
     sweep_temporaries,
     unit_checksum,
-    utc_now,
     worker_init,
     write_unit,
 )
@@ -139,7 +140,7 @@ class ExperimentResult:
         Args:
             name: ``"trials"``, ``"inputs"`` or ``"actions"``.
         """
-        return _concat(self.results, name)
+        return concat_tables(self.results, name)
 
     def result(self, method: str, seed: int, option_set: str = "base") -> UnitResult:
         """The result of one unit."""
@@ -162,24 +163,6 @@ def _kind(config: Any) -> str:
 
 
 # -- files ----------------------------------------------------------------------------------
-# The benchmark (sgeval.experiments.bench) shares these through the old names.
-_atomic_write = atomic_write
-_json_bytes = json_bytes
-
-
-def _git_commit() -> str | None:
-    commit = code_state()["commit"]
-    return None if commit is None else str(commit)
-
-
-def _load_unit(path: Path) -> UnitResult:
-    """Read one unit file (no check against a run; see :func:`run_resumable`)."""
-    try:
-        return read_unit(path)[0]
-    except UnitMismatchError as exc:
-        raise ConfigError(f"unit file {str(path)!r} cannot be used: {exc}") from exc
-
-
 def _cell(v: Any) -> str:
     if v is None:
         return ""
@@ -190,7 +173,9 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def _csv_bytes(table: Table, *, gz: bool) -> bytes:
+def csv_bytes(table: Table, *, gz: bool) -> bytes:
+    """A table (column -> array) as CSV bytes, floats in shortest round-trip form;
+    gzip-compressed with mtime 0 when ``gz``, so the same table gives the same bytes."""
     cols = list(table)
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
@@ -206,7 +191,9 @@ def _csv_bytes(table: Table, *, gz: bool) -> bytes:
     return out.getvalue()
 
 
-def _concat(results: Sequence[UnitResult], name: str) -> Table:
+def concat_tables(results: Sequence[UnitResult], name: str) -> Table:
+    """Table ``name`` of every result that has it, concatenated in order, with
+    ``option_set``, ``method`` and ``seed`` columns first (empty if none has it)."""
     parts = [r for r in results if name in r.tables]
     if not parts:
         return {}
@@ -312,126 +299,73 @@ def _run_ray(
         raise ConfigError(
             "backend 'ray' needs the optional dependency ray (pip install 'sgeval[ray]')"
         ) from exc
-    started = False
-    if not ray.is_initialized():
-        if address is None:
-            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
-        started = True
+    started = not ray.is_initialized()
+    refs: list[Any] = []
     try:
+        if started:
+            if address is None:
+                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        with contextlib.suppress(ImportError):  # what ray.shutdown imports: not on Ctrl-C
+            import ray.dag.compiled_dag_node
         task = ray.remote(num_cpus=1)(run_unit)
         refs = [task.remote(unit) for unit in pending]
         while refs:
-            ready, refs = ray.wait(refs, num_returns=1)
-            on_done(ray.get(ready[0]))
-    finally:
-        if started:
-            ray.shutdown()
+            # a short timeout: a blocked ray.wait notices Ctrl-C only about once a second
+            ready, refs = ray.wait(refs, num_returns=1, timeout=0.1)
+            for ref in ready:
+                on_done(ray.get(ref))
+    except BaseException:
+        # Interrupted (or a unit failed): kill the workers of the running units now
+        # (force=True) rather than letting them finish; finished units are on disk.
+        with sigint_ignored():
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            if started:
+                _kill_ray_helpers(ray)
+                ray.shutdown()
+        raise
+    if started:
+        ray.shutdown()
 
 
-def _code_label(code: Mapping[str, Any]) -> str:
-    commit = code.get("commit")
-    if commit is None:
-        return "an unknown commit"
-    label = f"commit {str(commit)[:12]}"
-    if code.get("dirty"):
-        label += f" with uncommitted changes (diff {str(code.get('diff_sha256'))[:12]})"
-    return label
-
-
-def _check_code(out: Path, old: Mapping[str, Any], now: Mapping[str, Any], allow: bool) -> None:
-    sessions = old.get("sessions")
-    last = old.get("code")
-    if isinstance(sessions, list) and sessions and isinstance(sessions[-1], dict):
-        last = sessions[-1].get("code", last)
-    if not isinstance(last, dict):  # a folder from before provenance: its commit only
-        last = {"commit": old.get("git_commit"), "dirty": None, "diff_sha256": None}
-    keys = ("commit", "dirty", "diff_sha256")
-    same = all(last.get(k) == now.get(k) for k in keys)
-    if same or allow:
+def _kill_ray_helpers(ray: Any) -> None:
+    """Kill the helper processes of the local Ray instance this process started (the
+    autoscaler monitor, dashboard, log monitor): ``ray.shutdown`` gives each a second
+    to exit after SIGTERM, and the monitor takes all of it, which alone would break the
+    2 s Ctrl-C limit. The raylet and GCS are left to ``ray.shutdown``, which needs them
+    to disconnect. Best effort: this reads Ray's node object, and does nothing if a Ray
+    version lays it out otherwise."""
+    node = getattr(getattr(getattr(ray, "_private", None), "worker", None), "_global_node", None)
+    processes = getattr(node, "all_processes", None)
+    if not isinstance(processes, dict):
         return
-    raise ConfigError(
-        f"out_dir {str(out)!r} was last run with {_code_label(last)}, but this is "
-        f"{_code_label(now)}; resuming would mix results of two code versions. Pass "
-        "--allow-code-change (allow_code_change=True) to resume anyway (it is recorded), "
-        "or use another out_dir"
-    )
-
-
-def _session(allow_code_change: bool | None) -> dict[str, Any]:
-    session: dict[str, Any] = {
-        "started_at": utc_now(),
-        "argv": list(sys.argv),
-        "code": code_state(),
-        "cpu_count": os.cpu_count(),
-        "usable_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-    }
-    if allow_code_change is not None:
-        session["allow_code_change"] = allow_code_change
-    return session
-
-
-def _prepare(
-    out: Path,
-    header: dict[str, Any],
-    record: dict[str, Any],
-    *,
-    allow_code_change: bool | None = None,
-) -> dict[str, Any]:
-    """Create or check the folder's ``config.json`` and record this session in it.
-
-    ``allow_code_change`` None skips the code check (the benchmark's folders);
-    False refuses a folder last run with other code, True records the change.
-    Returns the content written.
-    """
-    path = out / "config.json"
-    session = _session(allow_code_change)
-    if path.exists():
-        old = read_config_json(out)
-        if old.get("experiment") != header["experiment"] or old.get("config") != header["config"]:
-            old_cfg = old["config"]
-            diff = sorted(
-                k
-                for k in set(old_cfg) | set(header["config"])
-                if old_cfg.get(k) != header["config"].get(k)
-            )
-            if old.get("experiment") != header["experiment"]:
-                diff.insert(0, "experiment")
-            raise ConfigError(
-                f"out_dir {str(out)!r} holds a run of a different configuration "
-                f"(differs in {diff}); use another out_dir or remove it"
-            )
-        if allow_code_change is not None:
-            _check_code(out, old, session["code"], allow_code_change)
-        content = dict(old)
-        sessions = content.get("sessions")
-        content["sessions"] = [*(sessions if isinstance(sessions, list) else []), session]
-    else:
-        content = {
-            **header,
-            **record,
-            "unit_format": UNIT_FORMAT,
-            "code": session["code"],
-            "argv": session["argv"],
-            "started_at": session["started_at"],
-            "cpu_count": session["cpu_count"],
-            "sessions": [session],
-        }
-    atomic_write(path, json_bytes(content))
-    return content
-
-
-def _finish(out: Path, content: dict[str, Any], wall_time_s: float, n_run: int) -> None:
-    """Record the end of this session in ``config.json``."""
-    session = content["sessions"][-1]
-    session.update(ended_at=utc_now(), wall_time_s=round(wall_time_s, 3), n_run=n_run)
-    content.update(ended_at=session["ended_at"], wall_time_s=session["wall_time_s"])
-    atomic_write(out / "config.json", json_bytes(content))
+    for kind, infos in list(processes.items()):
+        if kind in ("raylet", "gcs_server"):
+            continue
+        for info in infos:
+            with contextlib.suppress(Exception):
+                info.process.kill()
 
 
 def _unit_seeds(unit: Any) -> dict[str, int]:
     return {"seed": int(unit.seed)}
+
+
+def _check_unit_of(
+    path: Path, unit: Any, seeds: dict[str, int], config_sha: str | None, legacy: bool
+) -> UnitResult:
+    return check_unit(
+        path,
+        unit_id=unit.unit_id,
+        method=unit.method,
+        options=tuple(getattr(unit, "options", ())),
+        seeds=seeds,
+        config_sha=config_sha,
+        accept_legacy=legacy,
+    )[0]
 
 
 def run_resumable(
@@ -475,15 +409,7 @@ def run_resumable(
         if not path.exists():
             continue
         try:
-            result, _checksum = check_unit(
-                path,
-                unit_id=unit.unit_id,
-                method=unit.method,
-                options=tuple(getattr(unit, "options", ())),
-                seeds=seeds_of(unit),
-                config_sha=config_sha,
-                accept_legacy=legacy,
-            )
+            result = _check_unit_of(path, unit, seeds_of(unit), config_sha, legacy)
         except UnitMismatchError as exc:
             move_aside(path, str(exc))
             continue
@@ -514,20 +440,53 @@ def built_from(units: Sequence[Any], results: Sequence[UnitResult]) -> list[dict
     ]
 
 
+def load_checked_units(
+    out: Path,
+    header: dict[str, Any],
+    units: Sequence[Any],
+    *,
+    seeds_of: Callable[[Any], dict[str, int]] = _unit_seeds,
+    what: str = "experiment",
+) -> tuple[UnitResult, ...]:
+    """Read every unit of a finished run folder, checked as a resume checks them
+    (:func:`sgeval.experiments.store.check_unit`); nothing is moved or written.
+
+    Args:
+        header: the folder's ``config.json`` (:func:`~sgeval.experiments.store.read_config_json`).
+        units: the run's units, in order.
+        seeds_of: the seeds each unit's file must record.
+        what: ``"experiment"`` or ``"benchmark"``, for the messages.
+
+    Raises:
+        ConfigError: a unit is not finished, or its file fails a check (running the
+            same command on the folder replaces it).
+    """
+    units_dir = out / "units"
+    missing = [u.unit_id for u in units if not (units_dir / f"{u.unit_id}.npz").exists()]
+    if missing:
+        raise ConfigError(
+            f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
+            f"run the {what} again on this folder to finish them"
+        )
+    config_sha = config_hash(header)
+    legacy = header.get("unit_format") != UNIT_FORMAT
+    loaded = []
+    for u in units:
+        path = units_dir / f"{u.unit_id}.npz"
+        try:
+            result = _check_unit_of(path, u, seeds_of(u), config_sha, legacy)
+        except UnitMismatchError as exc:
+            raise ConfigError(
+                f"unit file {str(path)!r} cannot be used: {exc}; run the {what} again "
+                "on this folder to replace it"
+            ) from exc
+        loaded.append(result)
+    return tuple(loaded)
+
+
 def _runner_seeds(unit: Unit) -> dict[str, int]:
     env_seed, agent_seed = unit_seeds(unit.seed)
     return {"seed": int(unit.seed), "env_seed": env_seed, "agent_seed": agent_seed}
-
-
-def _run_folder(out_dir: Any) -> Path:
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"out_dir {str(out)!r} is a file, not a folder")
-    try:
-        (out / "units").mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError) as exc:
-        raise ConfigError(f"out_dir {str(out)!r} cannot be a folder: {exc.strerror}") from exc
-    return out
 
 
 def run_experiment(
@@ -594,7 +553,7 @@ def run_experiment(
     for unit in {u.config: u for u in units}.values():  # fail fast, before any worker starts
         make_evaluator(unit.config, unit.method)
 
-    out = _run_folder(out_dir)
+    out = run_folder(out_dir)
     units_dir = out / "units"
     header = {"experiment": kind, "config": config.to_dict()}
     record = {
@@ -612,9 +571,8 @@ def run_experiment(
         "seed_derivation": SEED_DERIVATION,
         "std_ddof": STD_DDOF,
         "versions": package_versions(("ray",) if backend == "ray" else ()),
-        "git_commit": _git_commit(),
     }
-    content = _prepare(out, header, record, allow_code_change=allow_code_change)
+    content = prepare_folder(out, header, record, allow_code_change=allow_code_change)
 
     def run_pending(pending: list[Any], on_done: Callable[[UnitResult], None]) -> None:
         if backend == "ray":
@@ -634,20 +592,20 @@ def run_experiment(
     if any("actions" in r.tables for r in results):
         writes.append(("actions", "actions.csv.gz", True))
     for name, fname, gz in writes:
-        _atomic_write(out / fname, _csv_bytes(_concat(results, name), gz=gz))
+        atomic_write(out / fname, csv_bytes(concat_tables(results, name), gz=gz))
         files[name] = out / fname
-    _atomic_write(
-        out / "summary.json", _json_bytes({**summary, "built_from": built_from(units, results)})
+    atomic_write(
+        out / "summary.json", json_bytes({**summary, "built_from": built_from(units, results)})
     )
     files["summary"] = out / "summary.json"
     if isinstance(config, SweepConfig):
         rows = sweep_rows(summary["sweep"])
         sweep_table = {k: np.asarray([r[k] for r in rows]) for k in rows[0]} if rows else {}
-        _atomic_write(out / "sweep.csv", _csv_bytes(sweep_table, gz=False))
-        _atomic_write(out / "sweep.md", (sweep_markdown(rows) + "\n").encode())
+        atomic_write(out / "sweep.csv", csv_bytes(sweep_table, gz=False))
+        atomic_write(out / "sweep.md", (sweep_markdown(rows) + "\n").encode())
         files["sweep_csv"] = out / "sweep.csv"
         files["sweep_md"] = out / "sweep.md"
-    _finish(out, content, time.perf_counter() - start, len(units) - n_skipped)
+    finish_session(out, content, time.perf_counter() - start, len(units) - n_skipped)
     return ExperimentResult(
         config=config,
         out_dir=out,
@@ -675,34 +633,7 @@ def load_experiment(out_dir: str | os.PathLike[str]) -> ExperimentResult:
     header = read_config_json(out)
     config = config_from_dict(header["experiment"], header["config"])
     units = make_units(config)
-    missing = [u.unit_id for u in units if not (out / "units" / f"{u.unit_id}.npz").exists()]
-    if missing:
-        raise ConfigError(
-            f"out_dir {str(out)!r} has {len(missing)} unfinished unit(s) (e.g. {missing[0]!r}); "
-            "run the experiment again on this folder to finish them"
-        )
-    config_sha = config_hash(header)
-    legacy = header.get("unit_format") != UNIT_FORMAT
-    loaded = []
-    for u in units:
-        path = out / "units" / f"{u.unit_id}.npz"
-        try:
-            result, _ = check_unit(
-                path,
-                unit_id=u.unit_id,
-                method=u.method,
-                options=u.options,
-                seeds=_runner_seeds(u),
-                config_sha=config_sha,
-                accept_legacy=legacy,
-            )
-        except UnitMismatchError as exc:
-            raise ConfigError(
-                f"unit file {str(path)!r} cannot be used: {exc}; run the experiment again "
-                "on this folder to replace it"
-            ) from exc
-        loaded.append(result)
-    results = tuple(loaded)
+    results = load_checked_units(out, header, units, seeds_of=_runner_seeds, what="experiment")
     names = {
         "config": "config.json",
         "units": "units",

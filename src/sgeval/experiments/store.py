@@ -1,5 +1,8 @@
 """Run-folder storage: atomic writes, checked unit files, provenance, pool shutdown.
 
+Shared by the reproduction runner (:mod:`sgeval.experiments.runner`) and the benchmark
+(:mod:`sgeval.experiments.bench`), so both kinds of run folder get the same checks.
+
 A unit file (``units/<unit_id>.npz``, format :data:`UNIT_FORMAT`) holds the unit's
 tables and a JSON header with its unit id, seeds, the hash of the run's config
 (:func:`config_hash`) and checksums of its arrays and metadata. :func:`check_unit`
@@ -27,10 +30,11 @@ import os
 import platform
 import signal
 import subprocess
+import sys
 import threading
 import time
 import zipfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -47,11 +51,17 @@ __all__ = [
     "check_unit",
     "code_state",
     "config_hash",
+    "finish_session",
+    "json_bytes",
     "log",
     "move_aside",
     "package_versions",
+    "prepare_folder",
     "read_config_json",
     "read_unit",
+    "run_folder",
+    "save_figure",
+    "sigint_ignored",
     "stop_pool",
     "sweep_temporaries",
     "unit_checksum",
@@ -102,6 +112,19 @@ def atomic_write(path: Path, data: bytes) -> None:
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink(missing_ok=True)
+
+
+def save_figure(fig: Any, path: Path, **savefig: Any) -> None:
+    """Save a matplotlib figure atomically: render it to bytes (the format from the
+    suffix of ``path``), then :func:`atomic_write`, so a full disk leaves no truncated
+    image and no temporary file. ``savefig`` goes to ``fig.savefig`` (``dpi``, ...).
+
+    Raises:
+        OSError: naming ``path`` and the cause.
+    """
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", **savefig)
+    atomic_write(path, buf.getvalue())
 
 
 def sweep_temporaries(*folders: Path) -> None:
@@ -371,6 +394,128 @@ def utc_now() -> str:
     return dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
+def _code_label(code: Mapping[str, Any]) -> str:
+    commit = code.get("commit")
+    if commit is None:
+        return "an unknown commit"
+    label = f"commit {str(commit)[:12]}"
+    if code.get("dirty"):
+        label += f" with uncommitted changes (diff {str(code.get('diff_sha256'))[:12]})"
+    return label
+
+
+def _check_code(out: Path, old: Mapping[str, Any], now: Mapping[str, Any], allow: bool) -> None:
+    sessions = old.get("sessions")
+    last = old.get("code")
+    if isinstance(sessions, list) and sessions and isinstance(sessions[-1], dict):
+        last = sessions[-1].get("code", last)
+    if not isinstance(last, dict):  # a folder from before provenance: its commit only
+        last = {"commit": old.get("git_commit"), "dirty": None, "diff_sha256": None}
+    keys = ("commit", "dirty", "diff_sha256")
+    if allow or all(last.get(k) == now.get(k) for k in keys):
+        return
+    raise ConfigError(
+        f"out_dir {str(out)!r} was last run with {_code_label(last)}, but this is "
+        f"{_code_label(now)}; resuming would mix results of two code versions. Pass "
+        "--allow-code-change (allow_code_change=True) to resume anyway (it is recorded), "
+        "or use another out_dir"
+    )
+
+
+def _session(allow_code_change: bool) -> dict[str, Any]:
+    return {
+        "started_at": utc_now(),
+        "argv": list(sys.argv),
+        "code": code_state(),
+        "cpu_count": os.cpu_count(),
+        "usable_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "allow_code_change": allow_code_change,
+    }
+
+
+def prepare_folder(
+    out: Path,
+    header: Mapping[str, Any],
+    record: Mapping[str, Any],
+    *,
+    allow_code_change: bool,
+) -> dict[str, Any]:
+    """Create or check a run folder's ``config.json`` and record this session in it.
+
+    A new folder gets ``header`` (``experiment`` and ``config``), ``record`` (units,
+    versions, ...), the unit format, the code (:func:`code_state`, also as
+    ``git_commit``) and the first session. An existing one must hold the same
+    experiment and config, and its last session must have run the same code unless
+    ``allow_code_change``; this session is appended (the flag is recorded).
+
+    Returns:
+        The content written (pass it to :func:`finish_session`).
+
+    Raises:
+        ConfigError: an unreadable ``config.json``, another config, or other code.
+        OSError: ``config.json`` cannot be written.
+    """
+    path = out / "config.json"
+    session = _session(allow_code_change)
+    if path.exists():
+        old = read_config_json(out)
+        if old.get("experiment") != header["experiment"] or old.get("config") != header["config"]:
+            old_cfg = old["config"]
+            diff = sorted(
+                k
+                for k in set(old_cfg) | set(header["config"])
+                if old_cfg.get(k) != header["config"].get(k)
+            )
+            if old.get("experiment") != header["experiment"]:
+                diff.insert(0, "experiment")
+            raise ConfigError(
+                f"out_dir {str(out)!r} holds a run of a different configuration "
+                f"(differs in {diff}); use another out_dir or remove it"
+            )
+        _check_code(out, old, session["code"], allow_code_change)
+        content = dict(old)
+        sessions = content.get("sessions")
+        content["sessions"] = [*(sessions if isinstance(sessions, list) else []), session]
+    else:
+        content = {
+            **header,
+            **record,
+            "git_commit": session["code"]["commit"],
+            "unit_format": UNIT_FORMAT,
+            "code": session["code"],
+            "argv": session["argv"],
+            "started_at": session["started_at"],
+            "cpu_count": session["cpu_count"],
+            "sessions": [session],
+        }
+    atomic_write(path, json_bytes(content))
+    return content
+
+
+def finish_session(out: Path, content: dict[str, Any], wall_time_s: float, n_run: int) -> None:
+    """Record the end of this session (time, wall time, units run) in ``config.json``."""
+    session = content["sessions"][-1]
+    session.update(ended_at=utc_now(), wall_time_s=round(wall_time_s, 3), n_run=n_run)
+    content.update(ended_at=session["ended_at"], wall_time_s=session["wall_time_s"])
+    atomic_write(out / "config.json", json_bytes(content))
+
+
+def run_folder(out_dir: Any) -> Path:
+    """``out_dir`` as a run folder with its ``units/`` created.
+
+    Raises:
+        ConfigError: ``out_dir`` (or a folder on its path) is a file.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"out_dir {str(out)!r} is a file, not a folder")
+    try:
+        (out / "units").mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as exc:
+        raise ConfigError(f"out_dir {str(out)!r} cannot be a folder: {exc.strerror}") from exc
+    return out
+
+
 # -- process pools --------------------------------------------------------------------------
 def worker_init(parent: int) -> None:
     """Pool worker initializer: ignore Ctrl-C (the parent stops the workers) and exit
@@ -389,15 +534,27 @@ def worker_init(parent: int) -> None:
     threading.Thread(target=watch, name="sgeval-parent-watch", daemon=True).start()
 
 
+@contextlib.contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C while stopping workers, so a second press cannot interrupt the
+    cleanup (only in the main thread, the one signals reach); the handler is restored
+    after."""
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if in_main else None
+    if in_main:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+
+
 def stop_pool(pool: Any) -> None:
     """Stop a ``ProcessPoolExecutor`` now: terminate its workers (taken before
     ``shutdown``, which forgets them), cancel what is queued, and wait briefly for the
     workers to go. Further Ctrl-C is ignored meanwhile."""
-    previous = signal.getsignal(signal.SIGINT)
-    in_main = threading.current_thread() is threading.main_thread()
-    if in_main:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
+    with sigint_ignored():
         workers = list((getattr(pool, "_processes", None) or {}).values())
         for proc in workers:
             with contextlib.suppress(Exception):
@@ -410,6 +567,3 @@ def stop_pool(pool: Any) -> None:
                 if proc.is_alive():
                     proc.kill()
                     proc.join(0.2)
-    finally:
-        if in_main:
-            signal.signal(signal.SIGINT, previous)
