@@ -20,6 +20,7 @@ import numpy as np
 from sgeval.envs.layouts import Layout
 from sgeval.experiments import load_experiment
 from sgeval.experiments.claims import CLAIMS, claims_by_option_set, claims_markdown
+from sgeval.experiments.store import read_unit
 from sgeval.experiments.tables import markdown_table
 from sgeval.experiments.units import make_grid
 
@@ -51,6 +52,20 @@ def _claims(result: Any) -> dict[str, Any]:
     return next(iter(claims.values()))
 
 
+def partial_rows(folder: Path) -> list[list[Any]]:
+    """One row per finished unit of an unfinished folder: W1 and W2 means and the total
+    (read unchecked; the folder's own resume checks every unit again)."""
+    rows = []
+    for path in sorted((folder / "units").glob("*.npz")):
+        result, _header = read_unit(path)
+        acts = result.tables["trials"]["actions"]
+        w1, w2 = float(acts[300:400].mean()), float(acts[700:800].mean())
+        rows.append(
+            [folder.name, result.method, result.seed, f"{w1:.1f}", f"{w2:.1f}", int(acts.sum())]
+        )
+    return rows
+
+
 def family_section(out: Path) -> list[str]:
     lines = ["## The family: claim tests per layout", ""]
     for reading in READINGS:
@@ -66,6 +81,10 @@ def family_section(out: Path) -> list[str]:
         if claims:
             lines += [claims_markdown(claims).replace("option sets", "layouts"), ""]
         lines += [f"Pending layouts: {', '.join(pending) or 'none'}.", ""]
+        partial = [r for lay in pending for r in partial_rows(out / "family" / reading / lay)]
+        if partial:
+            header = ["layout", "method", "seed", "W1 (301-400)", "W2 (701-800)", "total"]
+            lines += ["Units finished in pending layouts:", "", markdown_table(header, partial), ""]
     return lines
 
 
