@@ -218,3 +218,15 @@ def test_accepts_numpy_integers() -> None:
     a = QLearningAgent(3, 2, seed=0)
     a.update(np.int64(0), np.int64(1), 1.0, np.int64(2), terminated=False)
     assert a.act(np.int64(0)) in (0, 1)
+
+
+def test_a_table_too_large_to_allocate_is_refused_before_allocating() -> None:
+    # Found by the fuzz suite in a fresh clone: n_states = 2**63 reached numpy's allocator.
+    from sgeval.agents.qlearning import MAX_TABLE_ENTRIES
+    from sgeval.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="n_states \\* n_actions"):
+        QLearningAgent(2**63, 4)
+    with pytest.raises(ConfigError, match="n_actions=5"):
+        QLearningAgent(MAX_TABLE_ENTRIES // 4, 5)
+    assert QLearningAgent(1000, 4).q.shape == (1000, 4)

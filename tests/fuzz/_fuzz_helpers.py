@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -23,8 +24,11 @@ from sgeval.errors import LifecycleError, SGEvalError
 CLEAN = (SGEvalError, LifecycleError)
 
 #: Keeps the suite within about a minute of CI time on two cores.
-FUZZ = settings(max_examples=60, deadline=None, database=None)
-FUZZ_SLOW = settings(max_examples=20, deadline=None, database=None)
+# CI (CI=true) replays a fixed set of examples, so that a landing never depends on the
+# draw; local runs explore new examples each time, which is how new bugs are found.
+_CI = bool(os.environ.get("CI"))
+FUZZ = settings(max_examples=60, deadline=None, database=None, derandomize=_CI)
+FUZZ_SLOW = settings(max_examples=20, deadline=None, database=None, derandomize=_CI)
 
 BOUND = 1e100  # sgeval._validation.MAX_INPUT
 

@@ -17,7 +17,10 @@ from sgeval._validation import (
 )
 from sgeval.errors import ConfigError, InputError, describe
 
-__all__ = ["QLearningAgent"]
+__all__ = ["MAX_TABLE_ENTRIES", "QLearningAgent"]
+
+MAX_TABLE_ENTRIES = 100_000_000
+"""The largest Q-table (``n_states * n_actions``) the agent allocates; larger is refused."""
 
 
 class QLearningAgent:
@@ -85,6 +88,11 @@ class QLearningAgent:
             raise ConfigError(f"rng must be a numpy.random.Generator, got {describe(rng)}")
         self.seed = seed
         self.rng = rng if rng is not None else np.random.default_rng(seed)
+        if self.n_states * self.n_actions > MAX_TABLE_ENTRIES:
+            raise ConfigError(
+                f"n_states * n_actions must be <= {MAX_TABLE_ENTRIES:,} (a tabular Q of at "
+                f"most 800 MB), got n_states={self.n_states!r} and n_actions={self.n_actions!r}"
+            )
         self.q: NDArray[np.float64] = np.full((self.n_states, self.n_actions), self.q_init)
 
     # -- validation of per-call indices (cheap: called once per action) --------
