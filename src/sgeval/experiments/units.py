@@ -293,11 +293,11 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
     layouts = env.layouts
     # Diagnostics (they read no random stream): Q of the moves into the cells each switch
     # changes, after every trial; max Q and visits per cell at the snapshot trials.
-    traced = [
-        m
-        for i in range(1, len(layouts))
-        for m in diagnostics.changed_moves(layouts[i - 1], layouts[i])
-    ]
+    # moves_at[i]: the moves the switch into layout i changes (layout indices only grow)
+    moves_at = {
+        i: diagnostics.changed_moves(layouts[i - 1], layouts[i]) for i in range(1, len(layouts))
+    }
+    traced = [m for i in sorted(moves_at) for m in moves_at[i]]
     trace_q: list[NDArray[np.float64]] = []
     snaps = set(diagnostics.snapshot_trials(T, cfg.switch_after))
     snap_rows: dict[str, list[Any]] = {k: [] for k in ("trial", "state", "max_q", "visits")}
@@ -309,9 +309,7 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
             if t > 0 and layout_idx[t] != layout_idx[t - 1]:
                 diagnostics.apply_switch_counterfactuals(
                     agent,
-                    diagnostics.changed_moves(
-                        layouts[int(layout_idx[t - 1])], layouts[int(layout_idx[t])]
-                    ),
+                    moves_at[int(layout_idx[t])],
                     epsilon_after_switch=cfg.epsilon_after_switch,
                     reset_changed_q=cfg.reset_changed_q,
                 )
