@@ -37,12 +37,11 @@ noisy-tv ...`` and ``sgeval bench vibration-grid ...``).
 from __future__ import annotations
 
 import argparse
-import multiprocessing
+import functools
 import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -73,12 +72,11 @@ from sgeval.experiments.store import (
     atomic_write,
     finish_session,
     json_bytes,
+    map_units,
     package_versions,
     prepare_folder,
     read_config_json,
     run_folder,
-    stop_pool,
-    worker_init,
 )
 from sgeval.experiments.units import UnitResult
 
@@ -479,27 +477,8 @@ class BenchResult:
 def _map_units(
     pending: list[BenchUnit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
 ) -> None:
-    # The reproduction runner's pool maps its own run_unit only; this is the same
-    # pattern (spawn context, results handled as they complete) for bench units.
-    if jobs == 1:
-        for unit in pending:
-            on_done(run_bench_unit(unit, progress=progress))
-        return
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(
-        max_workers=min(jobs, len(pending)),
-        mp_context=ctx,
-        initializer=worker_init,
-        initargs=(os.getpid(),),
-    )
-    try:
-        futures = [pool.submit(run_bench_unit, unit) for unit in pending]
-        for fut in as_completed(futures):
-            on_done(fut.result())
-    except BaseException:
-        stop_pool(pool)  # terminate the workers now: their units would be thrown away
-        raise
-    pool.shutdown()
+    inline = functools.partial(run_bench_unit, progress=progress)
+    map_units(run_bench_unit, pending, jobs, on_done, inline=inline)
 
 
 def _check_available(config: BenchConfig) -> None:

@@ -34,20 +34,34 @@ import numpy as np
 
 from sgeval._validation import check_int, check_interval, check_positive
 from sgeval.cli.argtypes import positive_int
-from sgeval.errors import ConfigError
+from sgeval.errors import ConfigError, describe
 from sgeval.experiments.bench_stats import mean_ci
+from sgeval.experiments.runner import built_from, run_resumable
+from sgeval.experiments.store import (
+    atomic_write,
+    finish_session,
+    json_bytes,
+    map_units,
+    package_versions,
+    prepare_folder,
+    run_folder,
+)
+from sgeval.experiments.units import UnitResult
 
 __all__ = [
     "MINIGRID_ARMS",
     "MINIGRID_ENVS",
     "MiniGridBenchConfig",
+    "MiniGridUnit",
     "NoisyTVTile",
     "add_minigrid_parser",
     "episode_metrics",
     "make_minigrid_env",
+    "make_minigrid_units",
     "run_minigrid_benchmark",
     "run_minigrid_command",
     "run_minigrid_unit",
+    "summarize_minigrid",
 ]
 
 #: Benchmark environment name -> (MiniGrid id, whether it has the noisy-TV tile).
@@ -215,10 +229,49 @@ def episode_metrics(
     }
 
 
-def run_minigrid_unit(
-    env_name: str, arm: str, seed: int, cfg: MiniGridBenchConfig
-) -> dict[str, float]:
-    """Train PPO on one (env, arm, seed); returns :func:`episode_metrics` plus seconds."""
+@dataclass(frozen=True)
+class MiniGridUnit:
+    """One (environment, arm, seed) unit of the MiniGrid benchmark."""
+
+    config: MiniGridBenchConfig
+    """The benchmark config."""
+    env: str
+    """A key of :data:`MINIGRID_ENVS`."""
+    method: str
+    """The arm, from :data:`MINIGRID_ARMS`."""
+    seed: int
+    """PPO's, the envs' (``seed + i`` for sub-env ``i``) and the MotionSensor's seed."""
+
+    @property
+    def unit_id(self) -> str:
+        """A file-name-safe id, unique within a run."""
+        return f"minigrid_{self.env}_{self.method}_seed{self.seed}"
+
+    @property
+    def options(self) -> tuple[tuple[str, str], ...]:
+        """``(("env", env),)``, as the unit's file records it."""
+        return (("env", self.env),)
+
+
+def make_minigrid_units(cfg: MiniGridBenchConfig) -> list[MiniGridUnit]:
+    """Every unit of ``cfg`` in the canonical order (env, arm, seed)."""
+    return [
+        MiniGridUnit(cfg, env_name, arm, seed)
+        for env_name in cfg.envs
+        for arm in cfg.arms
+        for seed in range(cfg.seed0, cfg.seed0 + cfg.seeds)
+    ]
+
+
+def run_minigrid_unit(unit: MiniGridUnit) -> UnitResult:
+    """Train PPO on one (env, arm, seed).
+
+    Returns:
+        a :class:`~sgeval.experiments.units.UnitResult` whose table ``"episodes"`` holds
+        the frame and success of every episode end, and whose ``meta`` holds
+        :func:`episode_metrics` (``"metrics"``) and the wall time (``"seconds"``, not a
+        result: it is the only field that differs between two runs of a unit).
+    """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -226,6 +279,7 @@ def run_minigrid_unit(
 
     from sgeval.integrations.sb3 import IntrinsicRewardCallback
 
+    cfg, env_name, arm, seed = unit.config, unit.env, unit.method, unit.seed
     torch.set_num_threads(1)
     start = time.perf_counter()
     venv = make_vec_env(
@@ -246,43 +300,127 @@ def run_minigrid_unit(
     model = PPO("MlpPolicy", venv, n_steps=cfg.n_steps, seed=seed, device="cpu", verbose=0)
     model.learn(cfg.frames, callback=callbacks)
     venv.close()
-    out = episode_metrics(ends, cfg.frames, cfg.threshold, cfg.window)
-    out["seconds"] = time.perf_counter() - start
-    return out
+    metrics = episode_metrics(ends, cfg.frames, cfg.threshold, cfg.window)
+    table = {
+        "frame": np.array([f for f, _ in ends], dtype=np.int64),
+        "success": np.array([s for _, s in ends], dtype=bool),
+    }
+    return UnitResult(
+        unit_id=unit.unit_id,
+        experiment="minigrid",
+        method=arm,
+        seed=seed,
+        options=unit.options,
+        tables={"episodes": table},
+        meta={"metrics": metrics, "seconds": time.perf_counter() - start},
+    )
 
 
-def run_minigrid_benchmark(cfg: MiniGridBenchConfig, out_dir: str | Path) -> dict[str, Any]:
-    """Run every unit (serially, in a fixed order) and write ``summary.json``.
-
-    Returns:
-        ``{"config", "units": [...], "summary": {env: {arm: {metric: mean_ci}}},
-        "wall_time_s"}``.
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    units = []
-    for env_name in cfg.envs:
-        for arm in cfg.arms:
-            for seed in range(cfg.seed0, cfg.seed0 + cfg.seeds):
-                metrics = run_minigrid_unit(env_name, arm, seed, cfg)
-                units.append({"env": env_name, "arm": arm, "seed": seed, **metrics})
+def summarize_minigrid(
+    cfg: MiniGridBenchConfig, units: list[MiniGridUnit], results: list[UnitResult]
+) -> dict[str, Any]:
+    """``{env: {arm: {metric: mean_ci | {"mean"}}}}`` over the seeds, each with its
+    ``per_seed`` values (a single seed gives only the mean)."""
     summary: dict[str, Any] = {}
     for env_name in cfg.envs:
         for arm in cfg.arms:
-            rows = [u for u in units if u["env"] == env_name and u["arm"] == arm]
-            summary.setdefault(env_name, {})[arm] = {
-                key: (mean_ci([r[key] for r in rows]) if len(rows) >= 2 else {"mean": rows[0][key]})
-                for key in ("success_rate", "frames_to_threshold")
-            }
-    result = {
-        "config": asdict(cfg),
-        "units": units,
-        "summary": summary,
-        "wall_time_s": time.perf_counter() - start,
+            rows = [
+                r.meta["metrics"]
+                for u, r in zip(units, results, strict=True)
+                if u.env == env_name and u.method == arm
+            ]
+            cells: dict[str, Any] = {}
+            for key in ("success_rate", "frames_to_threshold"):
+                values = [row[key] for row in rows]
+                cell = mean_ci(values) if len(values) >= 2 else {"mean": values[0]}
+                cells[key] = {**cell, "per_seed": values}
+            summary.setdefault(env_name, {})[arm] = cells
+    return summary
+
+
+def run_minigrid_benchmark(
+    cfg: MiniGridBenchConfig,
+    out_dir: str | Path,
+    *,
+    jobs: int = 1,
+    progress: bool = True,
+    allow_code_change: bool = False,
+) -> dict[str, Any]:
+    """Run (or resume) every unit and write the run folder.
+
+    The folder follows the other benchmarks' conventions (:mod:`sgeval.experiments.store`):
+    ``config.json`` (the config, the units, provenance and one entry per session),
+    ``units/<unit_id>.npz`` written atomically as each unit ends and checked on resume
+    (a bad file is moved to ``rejected/`` and its unit run again), and ``summary.json``
+    listing the units it was built from. A folder holding another config is refused.
+
+    Args:
+        cfg: the benchmark config.
+        out_dir: the run folder (created if missing, resumed if it holds this config).
+        jobs: parallel worker processes, >= 1 (1: serially in this process, the
+            pre-registered way; the results do not depend on it).
+        progress: show a progress bar over units.
+        allow_code_change: resume a folder last run with other code (recorded).
+
+    Returns:
+        ``{"config", "units": [{"env", "arm", "seed", **metrics, "seconds"}], "summary",
+        "n_run", "n_skipped", "wall_time_s"}``.
+
+    Raises:
+        ConfigError: a bad argument, a folder holding another config or other code.
+    """
+    if not isinstance(cfg, MiniGridBenchConfig):
+        raise ConfigError(f"cfg must be a MiniGridBenchConfig, got {describe(cfg)}")
+    jobs = check_int("jobs", jobs, minimum=1)
+    for name, flag in (("progress", progress), ("allow_code_change", allow_code_change)):
+        if not isinstance(flag, bool):
+            raise ConfigError(f"{name} must be a bool, got {describe(flag)}")
+    start = time.perf_counter()
+    units = make_minigrid_units(cfg)
+    out = run_folder(out_dir)
+    header = {"experiment": "minigrid", "config": json.loads(json.dumps(asdict(cfg)))}
+    record = {
+        "units": [
+            {"unit_id": u.unit_id, "env": u.env, "arm": u.method, "seed": u.seed} for u in units
+        ],
+        "seed_derivation": "the unit's seed is PPO's seed, make_vec_env's (sub-env i gets "
+        "seed + i) and the MotionSensor's",
+        "ci": "95% Student t-interval over seeds: mean +- t(0.975, n-1) * s / sqrt(n), ddof=1",
+        "versions": package_versions(("stable-baselines3", "minigrid", "torch")),
     }
-    (out / "summary.json").write_text(json.dumps(result, indent=2, default=list))
-    return result
+    content = prepare_folder(out, header, record, allow_code_change=allow_code_change)
+    done, n_skipped = run_resumable(
+        units,
+        out / "units",
+        lambda pending, on_done: map_units(run_minigrid_unit, pending, jobs, on_done),
+        progress=progress,
+    )
+    results = [done[u.unit_id] for u in units]
+    summary = {
+        "minigrid": summarize_minigrid(cfg, units, results),
+        "built_from": built_from(units, results),
+    }
+    atomic_write(out / "summary.json", json_bytes(summary))
+    wall = time.perf_counter() - start
+    finish_session(out, content, wall, len(units) - n_skipped)
+    rows = [
+        {
+            "env": u.env,
+            "arm": u.method,
+            "seed": u.seed,
+            **r.meta["metrics"],
+            "seconds": r.meta["seconds"],
+        }
+        for u, r in zip(units, results, strict=True)
+    ]
+    return {
+        "config": asdict(cfg),
+        "units": rows,
+        "summary": summary["minigrid"],
+        "n_run": len(units) - n_skipped,
+        "n_skipped": n_skipped,
+        "wall_time_s": wall,
+    }
 
 
 def add_minigrid_parser(bench_subparsers: Any) -> argparse.ArgumentParser:
@@ -297,6 +435,16 @@ def add_minigrid_parser(bench_subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--arms", nargs="+", choices=MINIGRID_ARMS, help="arms (default all)")
     p.add_argument("--envs", nargs="+", choices=tuple(MINIGRID_ENVS), help="envs (default all)")
     p.add_argument("--smoke", action="store_true", help="tiny budget: checks the pipeline only")
+    p.add_argument(
+        "--jobs", type=positive_int, default=1, help="parallel workers (default 1: serially)"
+    )
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument(
+        "--allow-code-change",
+        action="store_true",
+        help="resume a folder last run with another commit or other uncommitted changes "
+        "(recorded in config.json)",
+    )
     return p
 
 
@@ -311,7 +459,13 @@ def run_minigrid_command(args: argparse.Namespace) -> int:
             changes[opt] = tuple(getattr(args, opt))
     try:
         cfg = MiniGridBenchConfig.smoke(**changes) if args.smoke else MiniGridBenchConfig(**changes)
-        result = run_minigrid_benchmark(cfg, args.out)
+        result = run_minigrid_benchmark(
+            cfg,
+            args.out,
+            jobs=args.jobs,
+            progress=not args.no_progress,
+            allow_code_change=args.allow_code_change,
+        )
     except ConfigError as exc:
         print(f"sgeval: error: {exc}", file=sys.stderr)
         return 2
@@ -319,5 +473,8 @@ def run_minigrid_command(args: argparse.Namespace) -> int:
         for arm, metrics in arms.items():
             cells = ", ".join(f"{k} {v['mean']:.3g}" for k, v in metrics.items())
             print(f"{env_name:11s} {arm:13s} {cells}")
-    print(f"{len(result['units'])} units in {result['wall_time_s']:.1f} s; folder: {args.out}")
+    print(
+        f"{len(result['units'])} units ({result['n_skipped']} already finished, "
+        f"{result['n_run']} run) in {result['wall_time_s']:.1f} s; folder: {args.out}"
+    )
     return 0

@@ -34,13 +34,12 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import gzip
 import io
-import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -61,16 +60,15 @@ from sgeval.experiments.store import (
     config_hash,
     finish_session,
     json_bytes,
+    map_units,
     move_aside,
     package_versions,
     prepare_folder,
     read_config_json,
     run_folder,
     sigint_ignored,
-    stop_pool,
     sweep_temporaries,
     unit_checksum,
-    worker_init,
     write_unit,
 )
 from sgeval.experiments.tables import sweep_markdown, sweep_rows
@@ -265,29 +263,8 @@ def summarize(config: AnyConfig, results: Sequence[UnitResult]) -> dict[str, Any
 def _run_local(
     pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
 ) -> None:
-    if jobs == 1:
-        for unit in pending:
-            on_done(run_unit(unit, progress=progress))
-        return
-    # spawn, not fork: the parent may hold threads (tqdm, numba) that fork would copy
-    # in a locked state.
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(
-        max_workers=min(jobs, len(pending)),
-        mp_context=ctx,
-        initializer=worker_init,
-        initargs=(os.getpid(),),
-    )
-    try:
-        futures = [pool.submit(run_unit, unit) for unit in pending]
-        for fut in as_completed(futures):
-            on_done(fut.result())
-    except BaseException:
-        # Interrupted (or a unit failed): stop the workers now rather than letting them
-        # finish their units; finished units are already on disk.
-        stop_pool(pool)
-        raise
-    pool.shutdown()
+    inline = functools.partial(run_unit, progress=progress)
+    map_units(run_unit, pending, jobs, on_done, inline=inline)
 
 
 def _run_ray(

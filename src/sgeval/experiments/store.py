@@ -26,6 +26,7 @@ import hashlib
 import io
 import json
 import logging
+import multiprocessing
 import os
 import platform
 import signal
@@ -34,7 +35,8 @@ import sys
 import threading
 import time
 import zipfile
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -54,6 +56,7 @@ __all__ = [
     "finish_session",
     "json_bytes",
     "log",
+    "map_units",
     "move_aside",
     "package_versions",
     "prepare_folder",
@@ -517,6 +520,53 @@ def run_folder(out_dir: Any) -> Path:
 
 
 # -- process pools --------------------------------------------------------------------------
+def map_units(
+    run: Callable[[Any], UnitResult],
+    pending: Sequence[Any],
+    jobs: int,
+    on_done: Callable[[UnitResult], None],
+    *,
+    inline: Callable[[Any], UnitResult] | None = None,
+) -> None:
+    """Run ``pending`` units and hand each result to ``on_done`` as it comes.
+
+    With ``jobs == 1`` every unit runs in this process (through ``inline`` when given,
+    e.g. ``run`` with progress bars); otherwise in a ``spawn`` process pool of at most
+    ``jobs`` workers (:func:`worker_init`: they ignore Ctrl-C and exit with the parent).
+    Interrupted, or on a failed unit, the workers are stopped at once
+    (:func:`stop_pool`); the units already handed to ``on_done`` are kept by the caller.
+
+    Args:
+        run: a picklable function of one unit (module level).
+        pending: the units, in order.
+        jobs: worker processes, >= 1.
+        on_done: called in this process with each result, in completion order.
+        inline: the function used instead of ``run`` when ``jobs == 1``.
+    """
+    if jobs == 1:
+        one = run if inline is None else inline
+        for unit in pending:
+            on_done(one(unit))
+        return
+    # spawn, not fork: the parent may hold threads (tqdm, numba) that fork would copy
+    # in a locked state.
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(
+        max_workers=min(jobs, len(pending)),
+        mp_context=ctx,
+        initializer=worker_init,
+        initargs=(os.getpid(),),
+    )
+    try:
+        futures = [pool.submit(run, unit) for unit in pending]
+        for fut in as_completed(futures):
+            on_done(fut.result())
+    except BaseException:
+        stop_pool(pool)  # its units would be thrown away; finished ones are on disk
+        raise
+    pool.shutdown()
+
+
 def worker_init(parent: int) -> None:
     """Pool worker initializer: ignore Ctrl-C (the parent stops the workers) and exit
     when the parent process dies.
