@@ -79,7 +79,8 @@ def test_report_sweep(tmp_path: Path) -> None:
     )
     res = run_experiment(sweep, tmp_path, progress=False)
     files = write_report(res)
-    assert "A1=additive" in files["report"].read_text()
+    text = files["report"].read_text()
+    assert "A1=additive" in text and "## Against the paper" in text and "gap_means" in text
 
 
 def test_side_by_side_tables() -> None:
@@ -96,3 +97,25 @@ def test_side_by_side_tables() -> None:
     )
     assert "| previous | 1,500.0 ± n/a | 79,794.8 ± 93.7 | 1,500 |" in t9
     assert markdown_table(["a"], [[1.5]]).splitlines()[1] == "|--:|"
+
+
+def test_routes_figure_has_a_legend_of_the_zones(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from sgeval.experiments import report
+
+    res = run_experiment(tiny9(), tmp_path, progress=False)
+    figures: list[object] = []
+    monkeypatch.setattr(report, "save_figure", lambda fig, path, **kw: figures.append(fig))
+    report.plot_routes(res, tmp_path / "routes.png")
+    (fig,) = figures
+    labels = [t.get_text() for legend in fig.legends for t in legend.get_texts()]  # type: ignore[attr-defined]
+    assert labels == [
+        "wall",
+        "small vibration",
+        "medium vibration",
+        "large vibration",
+        "greedy route",
+        "start S",
+        "goal G",
+    ]

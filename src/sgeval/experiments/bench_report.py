@@ -1,7 +1,7 @@
 """``report.md`` and plots of a benchmark run (matplotlib Figure objects, no pyplot state).
 
 * ``bench_metrics.png``: one panel per metric, a bar per method at the mean over seeds
-  with the 95% t-interval as an error bar, and the per-seed values as dots;
+  with the 95% interval as an error bar, and the per-seed values as dots;
 * ``bench_actions.png``: actions per episode (trial), mean over seeds, per method, with a
   trailing moving average (the layout switch marked on the vibration grid);
 * ``report.md``: the table of every metric (mean and 95% CI), the settings, the
@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sgeval.experiments.bench_stats import BOOTSTRAP_RESAMPLES, METRIC_BOUNDS
 from sgeval.experiments.report import moving_average
 from sgeval.experiments.store import atomic_write as _atomic_write
 from sgeval.experiments.store import save_figure
@@ -61,7 +62,9 @@ def _fmt(x: float) -> str:
 
 
 def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
-    """One row per method, one column per metric: ``mean [lo, hi]`` (95% t-interval).
+    """One row per method, one column per metric: ``mean [lo, hi]`` (95% interval: the
+    t-interval, or the bootstrap interval for the bounded metrics, as each cell's
+    ``interval`` records; :mod:`sgeval.experiments.bench_stats`).
 
     Args:
         kind: ``"noisy_tv"`` or ``"vibration_grid"``.
@@ -82,7 +85,8 @@ def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
 
 
 def plot_metrics(result: BenchResult, path: Path) -> Path:
-    """Bars (mean over seeds) with 95% t-interval error bars and the per-seed dots."""
+    """Bars (mean over seeds) with 95% interval error bars and the per-seed dots; each
+    panel's y-axis is labelled with its metric and interval."""
     from sgeval.experiments.bench import METRICS
 
     cfg = result.config
@@ -104,8 +108,11 @@ def plot_metrics(result: BenchResult, path: Path) -> Path:
             ax.plot(i + np.asarray(jitter), vals, ".", color="k", ms=3, alpha=0.6)
         ax.set_xticks(x, methods, rotation=60, ha="right", fontsize=8)
         ax.set_title(name, fontsize=9)
+        kinds = {table[m][name].get("interval", "t") for m in methods}
+        ax.set_ylabel(f"{name} (95% {'/'.join(sorted(kinds))} CI)", fontsize=8)
     fig.suptitle(
-        f"{cfg.benchmark}: mean over {cfg.seeds} seeds, 95% t-interval, dots = seeds",
+        f"{cfg.benchmark}: mean over {cfg.seeds} seeds, 95% interval "
+        "(t; bootstrap for rates), dots = seeds",
         fontsize=10,
     )
     save_figure(fig, path, dpi=120)
@@ -181,8 +188,11 @@ def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Pa
     lines = [
         f"# {title}",
         "",
-        f"Mean over seeds {list(cfg.seed_list)} with a 95% Student t-interval "
-        "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1). Every method drives the same "
+        f"Mean over seeds {list(cfg.seed_list)} with a 95% interval: the Student t-interval "
+        "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1) for counts, and for the rates "
+        f"({', '.join(f'`{m}`' for m in METRIC_BOUNDS)}) a percentile bootstrap over seeds "
+        f"({BOOTSTRAP_RESAMPLES:,} resamples), which stays inside [0, 1] but is narrower than "
+        "95% with few seeds. Every method drives the same "
         "tabular Q-learning agent; reward = task + weight × intrinsic (see docs/benchmark.md).",
         "",
         summary_markdown(cfg.benchmark, result.summary[cfg.benchmark]),

@@ -28,7 +28,13 @@ from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
 from sgeval.experiments.paper import PAPER_RESULTS
 from sgeval.experiments.runner import ExperimentResult
 from sgeval.experiments.store import atomic_write, save_figure
-from sgeval.experiments.tables import sweep_markdown, sweep_rows, table5_markdown, table9_markdown
+from sgeval.experiments.tables import (
+    sweep_markdown,
+    sweep_paper_rows,
+    sweep_rows,
+    table5_markdown,
+    table9_markdown,
+)
 from sgeval.experiments.units import make_grid
 
 __all__ = [
@@ -199,7 +205,8 @@ def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int 
 
 
 def plot_routes(result: ExperimentResult, path: Path) -> Path:
-    """Each method's greedy route (first seed) at the switch and at the end, on the layouts."""
+    """Each method's greedy route (first seed) at the switch and at the end, on the layouts,
+    with a legend of the zone colours, the route, S and G."""
     cfg = _need(result, Table9Config)
     layouts = make_grid(cfg).layouts
     seed = cfg.seed_list[0]
@@ -233,6 +240,22 @@ def plot_routes(result: ExperimentResult, path: Path) -> Path:
             )
             ax.set_xticks([])
             ax.set_yticks([])
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    zone_names = {
+        "#": "wall",
+        "s": "small vibration",
+        "m": "medium vibration",
+        "l": "large vibration",
+    }
+    handles: list[Any] = [Patch(color=ZONE_COLOURS[k], label=v) for k, v in zone_names.items()]
+    handles += [
+        Line2D([], [], color="#1f3b73", lw=2, label="greedy route"),
+        Line2D([], [], color="k", marker="o", ls="", label="start S"),
+        Line2D([], [], color="k", marker="*", ms=10, ls="", label="goal G"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     save_figure(fig, path, dpi=120)
     return path
 
@@ -438,6 +461,14 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
             f"# Sweep over {cfg.experiment}",
             "",
             sweep_markdown(sweep_rows(result.summary["sweep"])),
+            "",
+            "## Against the paper",
+            "",
+            "Gaps and the paper's claims per grid point (`sgeval.experiments.tables."
+            "sweep_paper_rows`; for Table 5 the gap is the mean absolute difference over "
+            "the 9 means and over the 9 stds).",
+            "",
+            sweep_markdown(sweep_paper_rows(result.summary["sweep"])),
         ]
         base = cfg.base
         if isinstance(base, Table9Config):

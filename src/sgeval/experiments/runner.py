@@ -39,7 +39,7 @@ import gzip
 import io
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -50,6 +50,7 @@ from tqdm.auto import tqdm
 
 from sgeval._validation import check_choice, check_int
 from sgeval.errors import ConfigError, describe
+from sgeval.experiments.claims import claims_by_option_set, claims_markdown
 from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
 from sgeval.experiments.paper import VIBRATIONS
 from sgeval.experiments.store import (
@@ -71,7 +72,7 @@ from sgeval.experiments.store import (
     unit_checksum,
     write_unit,
 )
-from sgeval.experiments.tables import sweep_markdown, sweep_rows
+from sgeval.experiments.tables import sweep_markdown, sweep_paper_rows, sweep_rows
 from sgeval.experiments.units import (
     Unit,
     UnitResult,
@@ -260,6 +261,36 @@ def summarize(config: AnyConfig, results: Sequence[UnitResult]) -> dict[str, Any
 
 
 # -- execution ------------------------------------------------------------------------------
+def sweep_file_markdown(
+    config: SweepConfig, summary: Mapping[str, Any], results: Sequence[UnitResult]
+) -> str:
+    """``sweep.md``: the runs, then each grid point against the paper (gaps and claim
+    columns, :func:`~sgeval.experiments.tables.sweep_paper_rows`), then for Table 9 the
+    pre-registered claim tests (:mod:`sgeval.experiments.claims`)."""
+    sweep = summary["sweep"]
+    lines = [
+        f"# Sweep over {config.experiment}",
+        "",
+        "## Runs",
+        "",
+        sweep_markdown(sweep_rows(sweep)),
+        "",
+        "## Against the paper",
+        "",
+        sweep_markdown(sweep_paper_rows(sweep)),
+    ]
+    base = config.base
+    if isinstance(base, Table9Config):
+        claims = claims_by_option_set(
+            concat_tables(results, "trials"),
+            trials=base.trials,
+            switch_after=base.switch_after,
+            methods=base.methods,
+        )
+        lines += ["", "## Claim tests (pre-registered)", "", claims_markdown(claims)]
+    return "\n".join(lines) + "\n"
+
+
 def _run_local(
     pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
 ) -> None:
@@ -579,7 +610,7 @@ def run_experiment(
         rows = sweep_rows(summary["sweep"])
         sweep_table = {k: np.asarray([r[k] for r in rows]) for k in rows[0]} if rows else {}
         atomic_write(out / "sweep.csv", csv_bytes(sweep_table, gz=False))
-        atomic_write(out / "sweep.md", (sweep_markdown(rows) + "\n").encode())
+        atomic_write(out / "sweep.md", sweep_file_markdown(config, summary, results).encode())
         files["sweep_csv"] = out / "sweep.csv"
         files["sweep_md"] = out / "sweep.md"
     finish_session(out, content, time.perf_counter() - start, len(units) - n_skipped)

@@ -141,4 +141,93 @@ def sweep_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return markdown_table(header, [[cell(r[h]) for h in header] for r in rows])
 
 
-__all__ += ["sweep_markdown"]
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def sweep_paper_rows(
+    sweep: Mapping[str, Any], paper: Mapping[str, Any] | None = None
+) -> list[dict[str, Any]]:
+    """Each grid point of a sweep against the paper: the gap and the claim columns.
+
+    Table 5 (one row per grid point): ``gap_means`` and ``gap_stds``, the mean absolute
+    difference from the paper over the 9 means and over the 9 stds (3 methods x 3
+    vibrations; methods the sweep did not run are left out of the mean);
+    ``medium_above_small``: whether the prototype and the proposed method both rate
+    medium vibration above small (the paper: yes); ``proposed_std_below_prototype``:
+    whether the proposed method's std in large vibration is below the prototype's (the
+    paper: yes). Either claim is ``n/a`` when a method it needs was not run.
+
+    Table 9 (one row per grid point and method): this run's and the paper's total-action
+    mean and std and ``gap`` (this run's mean minus the paper's); and per grid point
+    ``C3``: whether the proposed method's total has both a lower mean and a lower std
+    than the prototype's (the paper: yes; :mod:`sgeval.experiments.claims` has C1 and C2,
+    which need the trials).
+
+    Args:
+        sweep: ``summary.json["sweep"]``.
+        paper: the paper's numbers (default :data:`~sgeval.experiments.paper.PAPER_RESULTS`).
+    """
+    paper = PAPER_RESULTS if paper is None else paper
+    ids = list(sweep["grid"])
+    experiment = sweep["experiment"]
+    ref = paper[experiment]
+    rows: list[dict[str, Any]] = []
+    for point in sweep["points"]:
+        stats = point[experiment]
+        head: dict[str, Any] = {"option_set": point["option_set"]}
+        head.update({rid: point["readings"].get(rid, "") for rid in ids})
+        if experiment == "table5":
+            gaps: dict[str, list[float]] = {"mean": [], "std": []}
+            for method, per_vib in stats.items():
+                for vib in VIBRATIONS.values():
+                    ours, theirs = per_vib.get(vib), ref.get(method, {}).get(vib)
+                    if ours is None or theirs is None:
+                        continue
+                    for key in gaps:
+                        gaps[key].append(abs(float(ours[key]) - float(theirs[key])))
+
+            both = "prototype" in stats and "proposed" in stats
+            medium_above = both and all(
+                stats[m]["medium"]["mean"] > stats[m]["small"]["mean"]
+                for m in ("prototype", "proposed")
+            )
+            std_below = both and (
+                stats["proposed"]["large"]["std"] < stats["prototype"]["large"]["std"]
+            )
+            row = {
+                **head,
+                "gap_means": sum(gaps["mean"]) / len(gaps["mean"]) if gaps["mean"] else None,
+                "gap_stds": sum(gaps["std"]) / len(gaps["std"]) if gaps["std"] else None,
+                "medium_above_small": _yes(medium_above) if both else "n/a",
+                "proposed_std_below_prototype": _yes(std_below) if both else "n/a",
+            }
+            rows.append(row)
+            continue
+        c3 = "n/a"
+        if "prototype" in stats and "proposed" in stats:
+            pro, prop = stats["prototype"], stats["proposed"]
+            c3 = _yes(
+                prop["total_actions_mean"] < pro["total_actions_mean"]
+                and prop["total_actions_std"] < pro["total_actions_std"]
+            )
+        for method, s in stats.items():
+            theirs = ref.get(method)
+            rows.append(
+                {
+                    **head,
+                    "method": method,
+                    "total_mean": s["total_actions_mean"],
+                    "total_std": s["total_actions_std"],
+                    "paper_mean": None if theirs is None else theirs["total_actions_mean"],
+                    "paper_std": None if theirs is None else theirs["total_actions_std"],
+                    "gap": None
+                    if theirs is None
+                    else s["total_actions_mean"] - theirs["total_actions_mean"],
+                    "C3": c3,
+                }
+            )
+    return rows
+
+
+__all__ += ["sweep_markdown", "sweep_paper_rows"]
