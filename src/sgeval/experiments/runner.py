@@ -53,6 +53,7 @@ from sgeval.errors import ConfigError, describe
 from sgeval.experiments.claims import claims_by_option_set, claims_markdown
 from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
 from sgeval.experiments.paper import VIBRATIONS
+from sgeval.experiments.progress import ProgressFile, trial_bar
 from sgeval.experiments.store import (
     UNIT_FORMAT,
     UnitMismatchError,
@@ -292,14 +293,26 @@ def sweep_file_markdown(
 
 
 def _run_local(
-    pending: list[Unit], jobs: int, progress: bool, on_done: Callable[[UnitResult], None]
+    pending: list[Unit],
+    jobs: int,
+    progress: bool,
+    on_done: Callable[[UnitResult], None],
+    report: ProgressFile | None = None,
 ) -> None:
     inline = functools.partial(run_unit, progress=progress)
-    map_units(run_unit, pending, jobs, on_done, inline=inline)
+    map_units(functools.partial(run_unit, report=report), pending, jobs, on_done, inline=inline)
+
+
+def _run_reporting(unit: Unit, report: ProgressFile | None) -> UnitResult:
+    return run_unit(unit, report=report)
 
 
 def _run_ray(
-    pending: list[Unit], jobs: int, address: str | None, on_done: Callable[[UnitResult], None]
+    pending: list[Unit],
+    jobs: int,
+    address: str | None,
+    on_done: Callable[[UnitResult], None],
+    report: ProgressFile | None = None,
 ) -> None:
     try:
         import ray
@@ -317,8 +330,8 @@ def _run_ray(
                 ray.init(address=address, include_dashboard=False, log_to_driver=False)
         with contextlib.suppress(ImportError):  # what ray.shutdown imports: not on Ctrl-C
             import ray.dag.compiled_dag_node
-        task = ray.remote(num_cpus=1)(run_unit)
-        refs = [task.remote(unit) for unit in pending]
+        task = ray.remote(num_cpus=1)(_run_reporting)
+        refs = [task.remote(unit, report) for unit in pending]
         while refs:
             # a short timeout: a blocked ray.wait notices Ctrl-C only about once a second
             ready, refs = ray.wait(refs, num_returns=1, timeout=0.1)
@@ -583,10 +596,21 @@ def run_experiment(
     content = prepare_folder(out, header, record, allow_code_change=allow_code_change)
 
     def run_pending(pending: list[Any], on_done: Callable[[UnitResult], None]) -> None:
-        if backend == "ray":
-            _run_ray(pending, jobs, address, on_done)
-        else:
-            _run_local(pending, jobs, progress, on_done)
+        # one bar over the trials of all pending units, reported by the workers through
+        # progress files; in-process units (jobs == 1, local) draw their own bars
+        work = {u.unit_id: u.config.trials for u in pending if u.experiment == "table9"}
+        remote = backend == "ray" or jobs > 1
+        with trial_bar(units_dir, work, enabled=progress and remote) as (reporter, finished):
+
+            def saved(result: UnitResult) -> None:
+                on_done(result)
+                finished(result.unit_id)
+
+            report = reporter if remote and progress else None
+            if backend == "ray":
+                _run_ray(pending, jobs, address, saved, report)
+            else:
+                _run_local(pending, jobs, progress, saved, report)
 
     done, n_skipped = run_resumable(
         units, units_dir, run_pending, progress=progress, seeds_of=_runner_seeds

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -261,7 +262,7 @@ def _run_table5(unit: Unit, progress: bool) -> UnitResult:
     )
 
 
-def _run_table9(unit: Unit, progress: bool) -> UnitResult:
+def _run_table9(unit: Unit, progress: bool, report: Callable[..., None] | None) -> UnitResult:
     cfg = cast(Table9Config, unit.config)
     env_seed, agent_seed = unit_seeds(unit.seed)
     env = make_grid(cfg)
@@ -350,6 +351,8 @@ def _run_table9(unit: Unit, progress: bool) -> UnitResult:
             if t + 1 == cfg.switch_after:
                 routes["switch"] = _route(agent, env, cfg.max_steps, t + 1)
             bar.update(1)
+            if report is not None:
+                report(unit.unit_id, t + 1, final=t + 1 == T)
     tables: dict[str, Table] = {
         "trials": {
             "trial": np.arange(1, T + 1, dtype=np.int64),
@@ -408,8 +411,12 @@ def _route(agent: QLearningAgent, env: Any, max_steps: int, trial: int) -> dict[
     }
 
 
-def run_unit(unit: Unit, *, progress: bool = False) -> UnitResult:
-    """Run one unit; a pure function of ``unit`` (``progress`` only shows a bar).
+def run_unit(
+    unit: Unit, *, progress: bool = False, report: Callable[..., None] | None = None
+) -> UnitResult:
+    """Run one unit; a pure function of ``unit`` (``progress`` and ``report`` only tell
+    how far it is: a bar in this process, and ``report(unit_id, trials_done)`` after each
+    Table 9 trial, e.g. a :class:`~sgeval.experiments.progress.ProgressFile`).
 
     Table 9: one Q-learning run of ``trials`` trials; per trial the layout index, the
     number of actions, whether the goal was reached, the return (``r_task + sge_weight
@@ -423,7 +430,9 @@ def run_unit(unit: Unit, *, progress: bool = False) -> UnitResult:
         raise ConfigError(f"unit must be a Unit, got {type(unit).__name__}")
     start = time.perf_counter()
     result = (
-        _run_table5(unit, progress) if unit.experiment == "table5" else _run_table9(unit, progress)
+        _run_table5(unit, progress)
+        if unit.experiment == "table5"
+        else _run_table9(unit, progress, report)
     )
     result.meta["wall_s"] = time.perf_counter() - start
     return result
