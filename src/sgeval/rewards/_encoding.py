@@ -12,7 +12,16 @@ from numpy.typing import NDArray
 from sgeval._validation import check_int
 from sgeval.errors import ConfigError, InputError, describe
 
-__all__ = ["ActionEncoder", "ObsEncoder"]
+__all__ = ["ActionEncoder", "ObsEncoder", "check_real"]
+
+
+def check_real(field: str, values: NDArray[Any]) -> None:
+    """Reject what a float cast would mangle: a non-real dtype (complex, str) or a
+    NaN or infinity (which an integer cast turns into garbage, with a warning)."""
+    if values.dtype.kind not in "biuf":
+        raise InputError(f"{field} must be real numbers, got dtype {values.dtype}")
+    if values.dtype.kind == "f" and not np.all(np.isfinite(values)):
+        raise InputError(f"{field} must be finite")
 
 
 class ObsEncoder:
@@ -81,6 +90,7 @@ class ObsEncoder:
                 f"{field} must have per-transition shape {self.obs_shape} from the observation "
                 f"space, got {tuple(obs.shape[1:])}"
             )
+        check_real(field, obs)
         if isinstance(self.space, spaces.Discrete):
             idx = obs.astype(np.int64) - int(self.space.start)
             if np.any(idx < 0) or np.any(idx >= self.dim) or np.any(idx != obs):
@@ -116,6 +126,7 @@ class ActionEncoder:
 
     def indices(self, actions: NDArray[Any]) -> NDArray[np.int64]:
         """Discrete actions ``(N,)`` as indices ``0..n-1``."""
+        check_real("actions", actions)
         idx = actions.astype(np.int64) - self._start
         if (
             actions.ndim != 1
@@ -134,6 +145,7 @@ class ActionEncoder:
                 f"actions must have per-transition shape {self.action_shape} from the action "
                 f"space, got {tuple(actions.shape[1:])}"
             )
+        check_real("actions", actions)
         if self.discrete:
             out = np.zeros((n, self.dim), dtype=np.float32)
             out[np.arange(n), self.indices(actions)] = 1.0

@@ -13,7 +13,8 @@ import itertools
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-from sgeval.errors import ConfigError
+from sgeval.errors import ConfigError, describe
+from sgeval.rewards.base import check_state_keys
 
 __all__ = [
     "ENCODERS",
@@ -24,6 +25,7 @@ __all__ = [
     "deterministic",
     "image_layout",
     "import_torch",
+    "load_torch_state",
 ]
 
 #: Encoder kinds of ICM and RND: an MLP on the flat features or the Nature CNN.
@@ -84,6 +86,37 @@ def build_mlp(sizes: list[int], generator: Any, *, final_activation: bool = Fals
 def clone_state(state: Mapping[str, Any]) -> dict[str, Any]:
     """Deep copy of a torch ``state_dict`` (tensors cloned, so later training leaves it)."""
     return copy.deepcopy(dict(state))
+
+
+def load_torch_state(field: str, obj: Any, state: Any) -> None:
+    """Load ``state`` into ``obj`` (a torch module or optimizer) from a deep copy.
+
+    The copy keeps ``obj`` from sharing tensors with the caller's dict (an optimizer
+    would otherwise update them in place). ``state`` must have the keys of
+    ``obj.state_dict()``, tensors where it has tensors (of the same shape), and
+    dicts and lists where it has them.
+
+    Raises:
+        ConfigError: naming ``field`` (and the key) when ``state`` does not fit.
+    """
+    torch = import_torch()
+    reference = obj.state_dict()
+    check_state_keys(field, state, tuple(reference))
+    for key, ref in reference.items():
+        value, name = state[key], f"{field}[{key!r}]"
+        if isinstance(ref, torch.Tensor):
+            if not isinstance(value, torch.Tensor) or value.shape != ref.shape:
+                raise ConfigError(
+                    f"{name} must be a tensor of shape {tuple(ref.shape)}, got {describe(value)}"
+                )
+        elif isinstance(ref, Mapping) != isinstance(value, Mapping) or isinstance(
+            ref, list | tuple
+        ) != isinstance(value, list | tuple):
+            raise ConfigError(f"{name} must be a {type(ref).__name__}, got {describe(value)}")
+    try:
+        obj.load_state_dict(copy.deepcopy(dict(state)))
+    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as exc:
+        raise ConfigError(f"{field} is invalid: {type(exc).__name__}: {exc}") from exc
 
 
 def _uniform_init(layer: Any, fan_in: int, generator: Any) -> None:

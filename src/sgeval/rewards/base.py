@@ -23,7 +23,7 @@ from sgeval._validation import check_finite_scalar, check_int, check_interval
 from sgeval.errors import ConfigError, InputError, LifecycleError, SGEvalError, describe
 from sgeval.rewards.moments import RunningMoments, moments_std, update_moments
 
-__all__ = ["IntrinsicReward", "TransitionBatch", "draw_seed"]
+__all__ = ["IntrinsicReward", "TransitionBatch", "check_state_keys", "draw_seed"]
 
 
 def _as_float_array(name: str, value: Any) -> NDArray[np.float64]:
@@ -264,6 +264,25 @@ def draw_seed(seed: int | None) -> int:
     return check_int("seed", seed, minimum=0)
 
 
+def check_state_keys(field: str, state: Any, keys: Sequence[str]) -> None:
+    """Check that ``state`` is a mapping with exactly ``keys``.
+
+    Raises:
+        ConfigError: naming ``field`` and the missing and unexpected keys.
+    """
+    if not isinstance(state, Mapping):
+        raise ConfigError(
+            f"{field} must be a dict with the keys {tuple(keys)}, got {describe(state)}"
+        )
+    missing = [k for k in keys if k not in state]
+    unexpected = [k for k in state if k not in keys]
+    if missing or unexpected:
+        raise ConfigError(
+            f"{field} must be a dict with the keys {tuple(keys)}: "
+            f"missing {missing!r:.200}, unexpected {unexpected!r:.200}"
+        )
+
+
 class IntrinsicReward(abc.ABC):
     """Base class of every intrinsic-reward module.
 
@@ -419,12 +438,9 @@ class IntrinsicReward(abc.ABC):
         Raises:
             ConfigError: naming the invalid key; the module is unchanged.
         """
-        keys = ("name", "seed", "n_envs", "n_updates", "moments", "module")
-        if not isinstance(state, Mapping) or set(state) != set(keys):
-            raise ConfigError(
-                f"state must be a dict from state_dict() with the keys {keys}, "
-                f"got {describe(state)}"
-            )
+        check_state_keys(
+            "state", state, ("name", "seed", "n_envs", "n_updates", "moments", "module")
+        )
         if not isinstance(state["name"], str) or state["name"] != self.name:
             raise ConfigError(
                 f"state['name'] must be {self.name!r} for {type(self).__name__}, "

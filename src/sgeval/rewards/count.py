@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sgeval.errors import ConfigError, InputError, describe
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
 
 __all__ = ["CountReward", "default_key"]
 
@@ -46,7 +46,8 @@ class CountReward(IntrinsicReward):
 
     Args:
         key: maps one observation to a hashable table key (default
-            :func:`default_key`).
+            :func:`default_key`; with it a non-finite ``next_obs`` raises
+            :class:`~sgeval.errors.InputError`, as NaN never equals itself).
         weight, decay, normalize: see :class:`~sgeval.rewards.base.IntrinsicReward`.
     """
 
@@ -73,6 +74,11 @@ class CountReward(IntrinsicReward):
         return dict(self._counts)
 
     def _key(self, obs: Any) -> Hashable:
+        if self.key is None:
+            arr = np.asarray(obs)
+            # NaN != NaN: a NaN state would never match its own count
+            if arr.dtype.kind in "fc" and not np.all(np.isfinite(arr)):
+                raise InputError(f"next_obs must be finite for the default key, got {obs!r:.80}")
         key = (self.key or default_key)(obs)
         try:
             hash(key)
@@ -96,17 +102,21 @@ class CountReward(IntrinsicReward):
 
     def _update(self, batch: TransitionBatch) -> None:
         valid = batch.valid_mask
-        for t in range(batch.n_steps):
-            for e in range(batch.n_envs):
-                if valid[t, e]:
-                    k = self._key(batch.next_obs[t, e])
-                    self._counts[k] = self._counts.get(k, 0) + 1
+        keys = [  # all keys first, so a rejected batch counts nothing
+            self._key(batch.next_obs[t, e])
+            for t in range(batch.n_steps)
+            for e in range(batch.n_envs)
+            if valid[t, e]
+        ]
+        for k in keys:
+            self._counts[k] = self._counts.get(k, 0) + 1
 
     def _state_dict(self) -> dict[str, Any]:
         return {"counts": list(self._counts.items())}
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
-        if set(state) != {"counts"} or not isinstance(state["counts"], list | tuple):
+        check_state_keys("state['module']", state, ("counts",))
+        if not isinstance(state["counts"], list | tuple):
             raise ConfigError(
                 f"state['module'] must be {{'counts': [(key, n), ...]}}, got {state!r:.80}"
             )

@@ -19,8 +19,9 @@ from sgeval.rewards._torch import (
     deterministic,
     image_layout,
     import_torch,
+    load_torch_state,
 )
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
 
 __all__ = ["ICMReward"]
 
@@ -191,6 +192,7 @@ class ICMReward(IntrinsicReward):
         return out
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
+        check_state_keys("state['module']", state, (*self._nets, "optimizer"))
         for name, net in self._nets.items():
-            net.load_state_dict(state[name])
-        self._optimizer.load_state_dict(state["optimizer"])
+            load_torch_state(f"state['module'][{name!r}]", net, state[name])
+        load_torch_state("state['module']['optimizer']", self._optimizer, state["optimizer"])

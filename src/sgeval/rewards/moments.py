@@ -67,9 +67,14 @@ class RunningMoments:
         Raises:
             InputError: ``state`` is not such a dict (finite mean, var >= 0, count > 0).
         """
-        if not isinstance(state, dict) or set(state) != {"mean", "var", "count"}:
+        keys = {"mean", "var", "count"}
+        if not isinstance(state, dict) or set(state) != keys:
+            detail = ""
+            if isinstance(state, dict):  # name the offending keys (the repr may be cut)
+                unexpected = sorted(map(repr, set(state) - keys))
+                detail = f": missing {sorted(keys - set(state))}, unexpected {unexpected}"
             raise InputError(
-                f"moments must be a dict with the keys mean, var, count, got {state!r:.80}"
+                f"moments must be a dict with the keys mean, var, count{detail}, got {state!r:.80}"
             )
         values = {}
         for key in ("mean", "var", "count"):

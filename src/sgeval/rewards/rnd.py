@@ -17,8 +17,15 @@ from sgeval._validation import (
 )
 from sgeval.errors import ConfigError, InputError, describe
 from sgeval.rewards._encoding import ObsEncoder
-from sgeval.rewards._torch import ENCODERS, build_encoder, clone_state, deterministic, image_layout
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+from sgeval.rewards._torch import (
+    ENCODERS,
+    build_encoder,
+    clone_state,
+    deterministic,
+    image_layout,
+    load_torch_state,
+)
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
 from sgeval.rewards.moments import (
     PRIOR_COUNT,
     RunningMoments,
@@ -52,7 +59,9 @@ class RNDReward(IntrinsicReward):
     stream is non-episodic in the paper); every valid transition's ``G`` enters
     :attr:`moments`, and the batch's rewards are divided by ``sqrt(var(G) + 1e-8)``.
     So with ``normalize=True`` call :meth:`compute` once per transition, in time
-    order (as the wrappers and the SB3 callback do). The paper also trains the
+    order (as the wrappers and the SB3 callback do); the number of envs is then fixed
+    by ``reset(n_envs=...)`` or the first batch, and a batch of another ``n_envs``
+    raises :class:`~sgeval.errors.InputError`. The paper also trains the
     predictor on a random share of each batch; here :meth:`update` takes
     ``n_epochs`` full-batch Adam steps on every valid transition.
 
@@ -138,8 +147,9 @@ class RNDReward(IntrinsicReward):
 
     def _normalizer(self, raw: NDArray[np.float64], valid: NDArray[np.bool_]) -> float:
         """Advance the per-env discounted returns and their moments; 1 / their std."""
-        if self._returns is None or len(self._returns) != raw.shape[1]:
+        if self._returns is None:
             self._returns = np.zeros(raw.shape[1], dtype=np.float64)
+            self._n_envs = raw.shape[1]  # one return per env from now on (see _compute)
         seen = []
         for t in range(raw.shape[0]):
             ret = np.where(valid[t], self.gamma * self._returns + raw[t], self._returns)
@@ -173,6 +183,11 @@ class RNDReward(IntrinsicReward):
     def _compute(
         self, batch: TransitionBatch
     ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+        if self.normalize and self._n_envs is not None and batch.n_envs != self._n_envs:
+            raise InputError(
+                f"batch must have n_envs = {self._n_envs} (one running return per env), "
+                f"got n_envs = {batch.n_envs}"
+            )
         valid = batch.valid_mask
         err = np.zeros((batch.n_steps, batch.n_envs), dtype=np.float64)
         if valid.any():
@@ -214,9 +229,14 @@ class RNDReward(IntrinsicReward):
         }
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
-        self._target.load_state_dict(state["target"])
-        self._predictor.load_state_dict(state["predictor"])
-        self._optimizer.load_state_dict(state["optimizer"])
+        check_state_keys(
+            "state['module']",
+            state,
+            ("target", "predictor", "optimizer", "obs_mean", "obs_var", "obs_count", "returns"),
+        )
+        load_torch_state("state['module']['target']", self._target, state["target"])
+        load_torch_state("state['module']['predictor']", self._predictor, state["predictor"])
+        load_torch_state("state['module']['optimizer']", self._optimizer, state["optimizer"])
         # validated against the shapes reset() just built (the loader runs on a copy)
         obs_mean = as_finite_array("state['obs_mean']", state["obs_mean"])
         obs_var = as_finite_array("state['obs_var']", state["obs_var"])
@@ -228,8 +248,15 @@ class RNDReward(IntrinsicReward):
         if np.any(obs_var < 0):
             raise InputError("state['obs_var'] must be >= 0")
         obs_count = check_positive("state['obs_count']", state["obs_count"], allow_zero=True)
-        returns = state.get("returns")
+        returns = state["returns"]
+        n_envs = self._n_envs
         if returns is not None:
             returns = as_finite_array("state['returns']", returns, ndim=1).copy()
+            if n_envs is not None and returns.shape != (n_envs,):
+                raise InputError(
+                    f"state['returns'] must have shape (n_envs,) = ({n_envs},), "
+                    f"got shape {returns.shape}"
+                )
+            n_envs = len(returns)
         self._obs_mean, self._obs_var = obs_mean.copy(), obs_var.copy()
-        self._obs_count, self._returns = obs_count, returns
+        self._obs_count, self._returns, self._n_envs = obs_count, returns, n_envs

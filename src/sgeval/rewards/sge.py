@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_int
 from sgeval.errors import ConfigError, InputError, describe
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch
+from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
 
 __all__ = ["SGEReward"]
 
@@ -260,7 +260,8 @@ class SGEReward(IntrinsicReward):
         return {"evaluators": [copy.deepcopy(ev.state_dict()) for ev in self._evaluators]}
 
     def _load_state_dict(self, state: Mapping[str, Any]) -> None:
-        if set(state) != {"evaluators"} or not isinstance(state["evaluators"], list | tuple):
+        check_state_keys("state['module']", state, ("evaluators",))
+        if not isinstance(state["evaluators"], list | tuple):
             raise ConfigError(f"state['module'] must be {{'evaluators': [...]}}, got {state!r:.80}")
         states = list(state["evaluators"])
         if len(states) > 1_000_000:
