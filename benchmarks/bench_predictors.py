@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors import _smo, _smo_fast
+from sgeval.predictors._numba import numerics
 from sgeval.predictors.krr import KRRPredictor
 from sgeval.predictors.rls import RLSPredictor
 from sgeval.predictors.svr import SVRPredictor
@@ -58,10 +58,10 @@ def _bound_loop(
         n = n_pairs[k]
         if accurate:
             for t in range(m):
-                out[t] = _smo.exp_fast(x[t])
+                out[t] = numerics.exp_fast(x[t])
         else:
             for t in range(m):
-                out[t] = _smo_fast.exp_poly7(x[t])
+                out[t] = numerics.exp_poly7(x[t])
         for s in range(n):
             b = out[s]
             row = K[s]

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from sgeval.predictors import _smo, _smo_fast
+from sgeval.predictors._numba import engine, warm, window
 from sgeval.predictors.svr import SVRPredictor
 
 AMPLITUDES = (0.5, 2.5, 9.5)
@@ -29,14 +29,7 @@ GAMMAS: tuple[str | float, ...] = ("scale", 0.5)
 def run_action(p: SVRPredictor, psis: np.ndarray, max_iter: int) -> None:
     p.reset()
     out = np.empty(psis.shape[0])
-    if p.engine == "fast":
-        _smo_fast.run(psis, out, p._fast_state(), p._fast_params()._replace(max_iter=max_iter))
-        return
-    _smo.run_exact(
-        psis, out, p._hist, p._ints, p._fl, p._PX, p._Py, p._xsq, p._D, p._K, p._qdiag,
-        p._kvalid, p._ap, p._an, p._wf, p._wi, p._wb, p._wv, p.features == "time", p.window,
-        p.min_samples, p.C, p.epsilon, p._gamma_arg(), p.tol, True, max_iter,
-    )  # fmt: skip
+    engine.run(psis, out, p._st, p._sc, p._pr._replace(max_iter=max_iter))
 
 
 def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> list[int]:
@@ -46,13 +39,13 @@ def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> l
     for psis in streams:
         p.reset()
         for psi in psis:
-            st, pr = p._fast_state(), p._fast_params()
-            n = int(st.ints[_smo.I_NP])
+            st, sc, pr = p._st, p._sc, p._pr
+            n = int(st.ints[window.I_NP])
             if n >= pr.min_samples:
-                g = pr.gamma if pr.gamma > 0 else _smo.scale_gamma(st.PX, n, st.wv[0], st.wv[1])
-                st.work[0][:n] = st.ap[:n] - st.an[:n]
-                _smo_fast.kernel(st, n, g, pr.time_features)
-                _, it = _smo_fast.solve(st, n, pr.C, pr.epsilon, pr.tol, -1)
+                g = pr.gamma if pr.gamma > 0 else window.scale_gamma(st.PX, n, sc.v0, sc.v1)
+                sc.beta[:n] = st.ap[:n] - st.an[:n]
+                warm.kernel(st, sc, n, g, pr.time_features)
+                _, it = warm.solve(st, sc, pr, n)
                 its.append(it)
             p.update(float(psi))
     return its

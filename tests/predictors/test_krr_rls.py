@@ -181,9 +181,9 @@ def test_krr_bad_state() -> None:
     with pytest.raises(ConfigError, match="config"):
         KRRPredictor(alpha=2.0).load_state_dict(state)
     state["L"] = np.zeros((3, 3))
-    with pytest.raises(InputError, match="L"):
+    with pytest.raises(ConfigError, match="L"):
         p.load_state_dict(state)
-    with pytest.raises(InputError, match="state"):
+    with pytest.raises(ConfigError, match="state"):
         p.load_state_dict("no")  # type: ignore[arg-type]
 
 
@@ -289,7 +289,7 @@ def test_rls_bad_psi_and_state() -> None:
         p.predict_sequence([[1.0]])
     state = p.state_dict()
     state["P"] = np.eye(5)
-    with pytest.raises(InputError, match="P"):
+    with pytest.raises(ConfigError, match="P"):
         p.load_state_dict(state)
     with pytest.raises(ConfigError, match="config"):
         RLSPredictor(window=2).load_state_dict(RLSPredictor().state_dict())

@@ -78,7 +78,7 @@ def test_predict_sequence_equals_the_loop(cls: type) -> None:
     assert seq.shape == PSIS.shape
     # both end in the same state
     assert a.predict_next() == pytest.approx(b.predict_next(), abs=1e-15)
-    assert a.state_dict() == pytest.approx(b.state_dict())
+    assert a.state_dict() == b.state_dict()
 
 
 def test_last_value_predict_sequence_method() -> None:
@@ -130,7 +130,7 @@ def test_last_value_predict_sequence_rejects_bad_input() -> None:
     for bad in (np.array([1.0, np.nan]), np.zeros((2, 2)), ["a"]):
         with pytest.raises(InputError, match="psis"):
             p.predict_sequence(bad)  # type: ignore[arg-type]
-        assert p.state_dict() == {"last": 1.0}
+        assert p.state_dict() == {"config": {"initial": 0.0}, "last": 1.0}
 
 
 @pytest.mark.parametrize("cls", CLASSES)

@@ -14,10 +14,11 @@ from scipy.linalg.blas import ddot
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.svm import SVR
 
-from sgeval.predictors import _smo
+from sgeval.predictors._numba import libsvm, numerics
+from sgeval.predictors._numba.window import Params, allocate
 from sgeval.predictors.svr import SVRPredictor
 
-TOL_DF = 1e-9
+TOL_DF = 1e-9  # the documented bound, for arbitrary streams (property test)
 
 
 def actions(n_actions: int, amplitude: float, seed: int) -> np.ndarray:
@@ -51,7 +52,7 @@ def test_exact_matches_sklearn(amplitude: float, config: dict[str, object], gamm
     streams = actions(2, amplitude, seed=int(amplitude * 10) + len(config))
     ref = run("sklearn", streams, gamma=gamma, **config)
     got = run("exact", streams, gamma=gamma, **config)
-    assert np.max(np.abs(got - ref)) <= TOL_DF
+    np.testing.assert_array_equal(got, ref)  # max |df| = 0.0
 
 
 def test_exact_matches_sklearn_with_shrinking_and_sliding_window() -> None:
@@ -61,7 +62,7 @@ def test_exact_matches_sklearn_with_shrinking_and_sliding_window() -> None:
     kwargs = {"C": 200.0, "epsilon": 0.01, "max_samples": 30}
     ref = run("sklearn", streams, **kwargs)
     got = run("exact", streams, **kwargs)
-    assert np.max(np.abs(got - ref)) <= TOL_DF
+    np.testing.assert_array_equal(got, ref)
 
 
 @pytest.mark.parametrize("engine_kwargs", [{"C": 3.0, "epsilon": 0.0}, {"tol": 0.1}])
@@ -69,7 +70,7 @@ def test_exact_matches_sklearn_other_settings(engine_kwargs: dict[str, float]) -
     streams = actions(1, 9.5, seed=5)
     ref = run("sklearn", streams, window=2, **engine_kwargs)
     got = run("exact", streams, window=2, **engine_kwargs)
-    assert np.max(np.abs(got - ref)) <= TOL_DF
+    np.testing.assert_array_equal(got, ref)
 
 
 @pytest.mark.slow
@@ -85,7 +86,7 @@ def test_exact_matches_sklearn_20000_inputs() -> None:
         worst = max(worst, float(np.max(np.abs(got - ref))))
         n_total += ref.size
     assert n_total >= 20_000
-    assert worst <= TOL_DF
+    assert worst == 0.0
 
 
 # --------------------------------------------------------------------------- solver level
@@ -113,15 +114,23 @@ def solve(
     max_iter: int = -1,
 ) -> tuple[np.ndarray, float, int]:
     n = len(x)
-    K, qdiag = libsvm_kernel(x, gamma)
-    f = [np.zeros(2 * n) for _ in range(5)]
-    b = [np.zeros(2 * n, dtype=np.int8) for _ in range(2)]
-    i = [np.zeros(2 * n, dtype=np.int64) for _ in range(3)]
-    coef = np.zeros(n)
-    rho, n_iter = _smo.libsvm_solve(
-        n, y, K, qdiag, C, epsilon, tol, shrinking, max_iter, *f, *b, *i, coef
+    st, sc = allocate(n, 1, n)
+    st.K[:], st.qdiag[:] = libsvm_kernel(x, gamma)
+    st.Py[:] = y
+    pr = Params(
+        exact=True,
+        time_features=False,
+        window=1,
+        min_samples=1,
+        C=C,
+        epsilon=epsilon,
+        gamma=gamma,
+        tol=tol,
+        shrinking=shrinking,
+        max_iter=max_iter,
     )
-    return coef, rho, n_iter
+    rho, n_iter = libsvm.solve(st, sc, pr, n)
+    return sc.coef.copy(), rho, n_iter
 
 
 PROBLEMS = [
@@ -199,9 +208,9 @@ def test_one_sample_like_sklearn() -> None:
 )
 def test_np_sum_var_mean_bit_for_bit(a: np.ndarray) -> None:
     n = a.shape[0]
-    assert _smo.np_sum(a, 0, n) == a.sum()
-    assert _smo.np_mean(a, n) == a.mean()
-    assert _smo.np_var(a, n, np.empty(n)) == a.var()
+    assert numerics.np_sum(a, 0, n) == a.sum()
+    assert numerics.np_mean(a, n) == a.mean()
+    assert numerics.np_var(a, n, np.empty(n)) == a.var()
 
 
 def test_np_var_of_2d_array_like_numpy() -> None:
@@ -209,7 +218,7 @@ def test_np_var_of_2d_array_like_numpy() -> None:
     for rows in (1, 7, 43, 100, 129, 300):
         X = rng.standard_normal((rows, 3)) * 4.0
         flat = np.ascontiguousarray(X).ravel()
-        assert _smo.np_var(flat, flat.size, np.empty(flat.size)) == X.var()
+        assert numerics.np_var(flat, flat.size, np.empty(flat.size)) == X.var()
 
 
 def test_dot_fma_like_openblas_ddot() -> None:
@@ -219,7 +228,7 @@ def test_dot_fma_like_openblas_ddot() -> None:
         for _ in range(200):
             a = rng.standard_normal(n)
             b = rng.standard_normal(n)
-            ours = _smo.dot_fma(a, b)
+            ours = numerics.dot_fma(a, b)
             ref = ddot(a, b)
             if n == 1:
                 assert ours == a[0] * b[0]
@@ -232,9 +241,9 @@ def test_exp_fast_accuracy() -> None:
     xs = np.concatenate([np.linspace(-708.0, 0.0, 20001), -np.geomspace(1e-300, 50.0, 2001)])
     ref = np.array([math.exp(v) for v in xs])
     got = np.empty_like(xs)
-    _smo.exp_fast_array(xs, got)
+    numerics.exp_fast_array(xs, got)
     assert np.max(np.abs(got - ref) / ref) <= 4 * np.finfo(np.float64).eps
-    assert _smo.exp_fast(0.0) == 1.0
+    assert numerics.exp_fast(0.0) == 1.0
 
 
 def test_float32_kernel_row_equals_c_library() -> None:
@@ -243,7 +252,7 @@ def test_float32_kernel_row_equals_c_library() -> None:
     d = np.concatenate([rng.uniform(0, 5, 20000), rng.uniform(80, 110, 5000), [0.0, 1e-300]])
     for gamma in (0.37, 1.0, 2.9):
         row = np.empty_like(d)
-        _smo._exp_row_f32(d, row, d.size, gamma)
+        libsvm.exp_row_f32(d, row, d.size, gamma)
         ref = np.array([np.float32(math.exp(-gamma * v)) for v in d], dtype=np.float64)
         np.testing.assert_array_equal(row, ref)
 
@@ -255,7 +264,7 @@ def test_float32_kernel_row_near_midpoints() -> None:
     mid = f.astype(np.float64) + np.spacing(f).astype(np.float64) / 2
     d = -np.log(mid)  # gamma = 1: exp(-d) ~ midpoint
     row = np.empty_like(d)
-    _smo._exp_row_f32(d, row, d.size, 1.0)
+    libsvm.exp_row_f32(d, row, d.size, 1.0)
     ref = np.array([np.float32(math.exp(-v)) for v in d], dtype=np.float64)
     np.testing.assert_array_equal(row, ref)
 

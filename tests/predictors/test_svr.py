@@ -12,11 +12,10 @@ from hypothesis import strategies as st
 from sklearn.svm import SVR
 
 from sgeval.errors import ConfigError, InputError
+from sgeval.predictors import ENGINES
 from sgeval.predictors.base import Predictor
 from sgeval.predictors.base import predict_sequence as base_predict_sequence
 from sgeval.predictors.svr import SVRPredictor
-
-ENGINES = ["sklearn", "exact", "fast"]
 
 
 def stream(n: int, amplitude: float = 2.5, seed: int = 0) -> np.ndarray:
@@ -304,12 +303,12 @@ def test_load_state_dict_rejects_malformed(mutate: object, field: str) -> None:
     p.predict_sequence(stream(5, seed=19))
     state = p.state_dict()
     mutate(state)  # type: ignore[operator]
-    with pytest.raises((InputError, ConfigError), match=field):
+    with pytest.raises(ConfigError, match=field):
         SVRPredictor(engine="fast").load_state_dict(state)
 
 
 def test_load_state_dict_rejects_non_dict() -> None:
-    with pytest.raises(InputError, match="state"):
+    with pytest.raises(ConfigError, match="state"):
         SVRPredictor().load_state_dict([1, 2])  # type: ignore[arg-type]
 
 
@@ -460,13 +459,13 @@ def test_fast_warm_start_state_is_consistent(gamma: object) -> None:
 
 
 def test_fast_exp_poly7_accuracy() -> None:
-    from sgeval.predictors import _smo_fast
+    from sgeval.predictors._numba import numerics
 
     xs = np.concatenate([np.linspace(-708.0, 0.0, 20001), -np.geomspace(1e-300, 50.0, 2001)])
     ref = np.exp(xs)
     got = np.empty_like(xs)
-    _smo_fast.exp_poly7_array(xs, got)
+    numerics.exp_poly7_array(xs, got)
     assert np.max(np.abs(got - ref) / ref) <= 7.5e-9  # the documented bound
     got0 = np.empty(1)
-    _smo_fast.exp_poly7_array(np.zeros(1), got0)
+    numerics.exp_poly7_array(np.zeros(1), got0)
     assert got0[0] == 1.0  # the kernel diagonal is exactly 1

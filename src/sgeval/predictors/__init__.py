@@ -9,6 +9,9 @@ name              class
 ``"last"``        :class:`LastValuePredictor`
 ``"mean"``        :class:`MeanPredictor`
 ================  ==========================================================
+
+The protocol and the template every built-in predictor follows are in
+:mod:`sgeval.predictors.base`; :data:`ENGINES` names the SVR's engines.
 """
 
 from __future__ import annotations
@@ -16,32 +19,25 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from sgeval._validation import check_choice
-from sgeval.errors import ConfigError
-from sgeval.predictors.base import Predictor, predict_sequence
+from sgeval.predictors.base import BasePredictor, Predictor, StatefulPredictor, predict_sequence
+from sgeval.predictors.registry import ENGINES, PREDICTORS, check_predictor, make_predictor
 from sgeval.predictors.simple import LastValuePredictor, MeanPredictor
 
 __all__ = [
+    "ENGINES",
     "PREDICTORS",
+    "BasePredictor",
     "KRRPredictor",
     "LastValuePredictor",
     "MeanPredictor",
     "Predictor",
     "RLSPredictor",
     "SVRPredictor",
+    "StatefulPredictor",
+    "check_predictor",
     "make_predictor",
     "predict_sequence",
 ]
-
-# name -> (module, class); imported on demand so numba compiles only what is used.
-PREDICTORS: dict[str, tuple[str, str]] = {
-    "svr": ("sgeval.predictors.svr", "SVRPredictor"),
-    "krr": ("sgeval.predictors.krr", "KRRPredictor"),
-    "rls": ("sgeval.predictors.rls", "RLSPredictor"),
-    "last": ("sgeval.predictors.simple", "LastValuePredictor"),
-    "mean": ("sgeval.predictors.simple", "MeanPredictor"),
-}
-
 
 _LAZY = {"SVRPredictor": "svr", "KRRPredictor": "krr", "RLSPredictor": "rls"}
 
@@ -55,25 +51,5 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def make_predictor(name: str, **options: Any) -> Any:
-    """A new predictor chosen by name, with keyword options for its constructor.
-
-    Example:
-        >>> make_predictor("last")
-        LastValuePredictor(initial=0.0)
-    """
-    check_choice("predictor", name, tuple(PREDICTORS))
-    module, cls = PREDICTORS[name]
-    return getattr(importlib.import_module(module), cls)(**options)
-
-
-def check_predictor(obj: Any) -> Any:
-    """Return ``obj`` if it has the three protocol methods, else raise :class:`ConfigError`."""
-    protocol = ("reset", "predict_next", "update")
-    missing = [m for m in protocol if not callable(getattr(obj, m, None))]
-    if missing:
-        raise ConfigError(
-            f"predictor must be a name in {tuple(PREDICTORS)} or an object with reset(), "
-            f"predict_next() and update(psi); got {type(obj).__name__} missing {missing}"
-        )
-    return obj
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

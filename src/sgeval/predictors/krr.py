@@ -17,29 +17,26 @@ from the old one by a rank-one update, O(n^2), and ``z`` is recomputed.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from sgeval._validation import (
-    as_finite_array,
-    check_choice,
-    check_input,
-    check_inputs,
-    check_int,
-    check_positive,
-    plain_equal,
+from sgeval._validation import MAX_INPUT, check_positive
+from sgeval.errors import ConfigError
+from sgeval.predictors._numba.window import (
+    I_HLEN,
+    I_N,
+    I_NP,
+    append_history,
+    fallback_mean,
+    query_point,
 )
-from sgeval.errors import ConfigError, InputError, describe
-from sgeval.predictors._smo import np_mean
+from sgeval.predictors.base import WindowedPredictor
 
 __all__ = ["KRRPredictor"]
-
-_I_N = 0  # inputs since reset
-_I_HLEN = 1  # valid entries of hist
-_I_NP = 2  # training pairs held
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,11 +113,10 @@ def _push(
     alpha: float,
 ) -> None:
     ms = Py.shape[0]
-    n = ints[_I_N]
-    hlen = ints[_I_HLEN]
-    cap = hist.shape[0]
+    n = ints[I_N]
+    hlen = ints[I_HLEN]
     if time_features or (n >= window and hlen >= window):
-        npairs = ints[_I_NP]
+        npairs = ints[I_NP]
         slid = npairs == ms
         if slid:
             _drop_first(PX, Py, L, npairs, tmp)
@@ -140,15 +136,8 @@ def _push(
             for t in range(s):
                 v -= L[s, t] * z[t]
             z[s] = v / L[s, s]
-        ints[_I_NP] = s + 1
-    if hlen < cap:
-        hist[hlen] = psi
-        ints[_I_HLEN] = hlen + 1
-    else:
-        for i in range(cap - 1):
-            hist[i] = hist[i + 1]
-        hist[cap - 1] = psi
-    ints[_I_N] = n + 1
+        ints[I_NP] = s + 1
+    append_history(hist, ints, psi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -165,18 +154,10 @@ def _forecast(
     min_samples: int,
     gamma: float,
 ) -> float:
-    npairs = ints[_I_NP]
+    npairs = ints[I_NP]
     if npairs < min_samples:
-        if ints[_I_N] == 0:
-            return 0.0
-        return np_mean(hist, ints[_I_HLEN])
-    if time_features:
-        q[0] = float(ints[_I_N])
-    else:
-        k = q.shape[0]
-        hlen = ints[_I_HLEN]
-        for d in range(k):
-            q[d] = hist[hlen - k + d]
+        return fallback_mean(hist, ints)
+    query_point(hist, ints, q, time_features)
     for t in range(npairs):
         kq[t] = _rbf(q, PX[t], gamma)
     _forward(L, kq, u, npairs)
@@ -210,7 +191,7 @@ def _run(
         _push(psis[j], hist, ints, PX, Py, L, z, u, time_features, window, gamma, alpha)
 
 
-class KRRPredictor:
+class KRRPredictor(WindowedPredictor):
     """Kernel ridge regression (RBF kernel) on the SVR's training pairs.
 
     Args:
@@ -226,6 +207,17 @@ class KRRPredictor:
         ConfigError: an argument is out of range or of the wrong type.
     """
 
+    # the state arrays (set together by reset() and load_state_dict())
+    _hist: NDArray[np.float64]
+    _ints: NDArray[np.int64]
+    _PX: NDArray[np.float64]
+    _Py: NDArray[np.float64]
+    _L: NDArray[np.float64]
+    _z: NDArray[np.float64]
+    _q: NDArray[np.float64]
+    _kq: NDArray[np.float64]
+    _u: NDArray[np.float64]
+
     def __init__(
         self,
         *,
@@ -236,45 +228,38 @@ class KRRPredictor:
         max_samples: int = 100,
         min_samples: int = 1,
     ) -> None:
-        self.features = check_choice("features", features, ("ar", "time"))
-        self.window = check_int("window", window, minimum=1)
+        self._init_window(features, window, max_samples, min_samples)
         self.gamma = check_positive("gamma", gamma)
         self.alpha = check_positive("alpha", alpha)
-        self.max_samples = check_int("max_samples", max_samples, minimum=1)
-        self.min_samples = check_int("min_samples", min_samples, minimum=1)
-        if self.min_samples > self.max_samples:
-            raise ConfigError(
-                f"min_samples must be <= max_samples={self.max_samples}, got {min_samples!r}"
-            )
-        self._dim = self.window if self.features == "ar" else 1
-        self._cap = self.max_samples + (self.window if self.features == "ar" else 0)
-        self._alloc()
+        vars(self).update(self._allocated())
 
-    def _alloc(self) -> None:
+    def _allocated(self) -> dict[str, Any]:
         ms, d = self.max_samples, self._dim
-        self._hist = np.zeros(self._cap, dtype=np.float64)
-        self._ints = np.zeros(4, dtype=np.int64)
-        self._PX = np.zeros((ms, d), dtype=np.float64)
-        self._Py = np.zeros(ms, dtype=np.float64)
-        self._L = np.zeros((ms, ms), dtype=np.float64)
-        self._z = np.zeros(ms, dtype=np.float64)
-        self._q = np.zeros(d, dtype=np.float64)
-        self._kq = np.zeros(ms, dtype=np.float64)
-        self._u = np.zeros(ms, dtype=np.float64)
+        return {
+            "_hist": np.zeros(self._cap, dtype=np.float64),
+            "_ints": np.zeros(4, dtype=np.int64),
+            "_PX": np.zeros((ms, d), dtype=np.float64),
+            "_Py": np.zeros(ms, dtype=np.float64),
+            "_L": np.zeros((ms, ms), dtype=np.float64),
+            "_z": np.zeros(ms, dtype=np.float64),
+            "_q": np.zeros(d, dtype=np.float64),
+            "_kq": np.zeros(ms, dtype=np.float64),
+            "_u": np.zeros(ms, dtype=np.float64),
+        }
 
     @property
     def n_inputs(self) -> int:
         """Inputs seen since the last reset."""
-        return int(self._ints[_I_N])
+        return int(self._ints[I_N])
 
     @property
     def n_pairs(self) -> int:
         """Training pairs currently held."""
-        return int(self._ints[_I_NP])
+        return int(self._ints[I_NP])
 
     def reset(self) -> None:
         """Forget every input (called at the start of each action)."""
-        self._alloc()
+        vars(self).update(self._allocated())
 
     def predict_next(self) -> float:
         """Forecast the next input from the inputs seen since the last reset."""
@@ -294,16 +279,7 @@ class KRRPredictor:
             )
         )
 
-    def update(self, psi: float) -> None:
-        """Learn from the input that has just arrived.
-
-        Raises:
-            InputError: ``psi`` is not a finite real number.
-        """
-        value = check_input("psi", psi)
-        self._push(value)
-
-    def _push(self, value: float) -> None:
+    def _learn(self, value: float) -> None:
         _push(
             value,
             self._hist,
@@ -319,23 +295,9 @@ class KRRPredictor:
             self.alpha,
         )
 
-    def predict_sequence(self, psis: Any) -> NDArray[np.float64]:
-        """Forecasts for ``psis`` one after the other (one compiled call), equal to
-        ``[predict_next(); update(psi)]`` for each ``psi`` in turn.
-
-        Args:
-            psis: shape ``(m,)``, the inputs in arrival order.
-
-        Returns:
-            shape ``(m,)``: element ``j`` is the forecast made before ``psis[j]`` arrived.
-
-        Raises:
-            InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
-        """
-        arr = np.ascontiguousarray(check_inputs("psis", psis))
-        out = np.empty(arr.shape[0], dtype=np.float64)
+    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         _run(
-            arr,
+            psis,
             out,
             self._hist,
             self._ints,
@@ -352,12 +314,13 @@ class KRRPredictor:
             self.gamma,
             self.alpha,
         )
-        return out
 
     def training_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The current training pairs: X of shape ``(n_pairs, d)``, y of shape ``(n_pairs,)``."""
         m = self.n_pairs
         return self._PX[:m].copy(), self._Py[:m].copy()
+
+    # ------------------------------------------------------------------ persistence
 
     def _config(self) -> dict[str, Any]:
         return {
@@ -373,66 +336,40 @@ class KRRPredictor:
         """Everything needed to continue exactly: ``config``, ``n_inputs``, ``history``
         (the last inputs kept), and the factor ``L`` (n_pairs, n_pairs), ``z`` (n_pairs,),
         ``X`` and ``y`` of the training pairs."""
+        return super().state_dict()
+
+    def _state_keys(self) -> tuple[str, ...]:
+        return ("n_inputs", "history", "L", "z", "X", "y")
+
+    def _state(self) -> dict[str, Any]:
         m = self.n_pairs
         return {
-            "config": self._config(),
             "n_inputs": self.n_inputs,
-            "history": self._hist[: int(self._ints[_I_HLEN])].copy(),
+            "history": self._hist[: int(self._ints[I_HLEN])].copy(),
             "L": self._L[:m, :m].copy(),
             "z": self._z[:m].copy(),
             "X": self._PX[:m].copy(),
             "y": self._Py[:m].copy(),
         }
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a state produced by :meth:`state_dict` of an identically configured
-        predictor.
-
-        Raises:
-            ConfigError: the state was made with another configuration.
-            InputError: the state is malformed.
-        """
-        if not isinstance(state, dict):
-            raise InputError(f"state must be a dict, got {describe(state)}")
-        for key in ("config", "n_inputs", "history", "L", "z", "X", "y"):
-            if key not in state:
-                raise InputError(f"state is missing the key {key!r}")
-        if not plain_equal(state["config"], self._config()):
-            raise ConfigError(
-                f"state config must equal this predictor's {self._config()}, "
-                f"got {describe(state['config'])}"
-            )
-        n = check_int("state['n_inputs']", state["n_inputs"], minimum=0)
-        hist = as_finite_array("state['history']", state["history"], ndim=1)
-        if hist.shape[0] != min(n, self._cap):
-            raise InputError(
-                f"state['history'] must hold min(n_inputs, {self._cap}) inputs, got {hist.shape[0]}"
-            )
-        m = self._pairs_for(n)
-        L = as_finite_array("state['L']", state["L"], ndim=2)
-        z = as_finite_array("state['z']", state["z"], ndim=1)
-        X = as_finite_array("state['X']", state["X"], ndim=2)
-        y = as_finite_array("state['y']", state["y"], ndim=1)
-        if L.shape != (m, m) or z.shape != (m,) or X.shape != (m, self._dim) or y.shape != (m,):
-            raise InputError(
-                f"state['L'], ['z'], ['X'], ['y'] must have shapes {(m, m)}, {(m,)}, "
-                f"{(m, self._dim)}, {(m,)}, got {L.shape}, {z.shape}, {X.shape}, {y.shape}"
-            )
-        self._alloc()
-        self._hist[: hist.shape[0]] = hist
-        self._ints[_I_N] = n
-        self._ints[_I_HLEN] = hist.shape[0]
-        self._ints[_I_NP] = m
-        self._L[:m, :m] = L
-        self._z[:m] = z
-        self._PX[:m] = X
-        self._Py[:m] = y
-
-    def _pairs_for(self, n: int) -> int:
-        if self.features == "ar":
-            return max(0, min(n - self.window, self.max_samples))
-        return min(n, self.max_samples)
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self._config().items())
-        return f"{type(self).__name__}({args})"
+    def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
+        n, hist = self._checked_window_history(state)
+        m = self.n_pairs_for(n)
+        L = self._checked_array(state, "L", (m, m))
+        z = self._checked_array(state, "z", (m,))
+        X = self._checked_array(state, "X", (m, self._dim), bound=MAX_INPUT)
+        y = self._checked_array(state, "y", (m,), bound=MAX_INPUT)
+        if np.any(np.diagonal(L) <= 0.0):
+            # the forecast divides by the factor's diagonal
+            raise ConfigError("state['L'] must have a positive diagonal (a Cholesky factor)")
+        attrs = self._allocated()
+        attrs["_hist"][: hist.shape[0]] = hist
+        ints = attrs["_ints"]
+        ints[I_N] = n
+        ints[I_HLEN] = hist.shape[0]
+        ints[I_NP] = m
+        attrs["_L"][:m, :m] = L
+        attrs["_z"][:m] = z
+        attrs["_PX"][:m] = X
+        attrs["_Py"][:m] = y
+        return attrs

@@ -13,29 +13,20 @@ forecast is the A9 fallback: the mean of the inputs so far, 0 before any.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from sgeval._validation import (
-    as_finite_array,
-    check_input,
-    check_inputs,
-    check_int,
-    check_interval,
-    check_positive,
-    plain_equal,
-)
-from sgeval.errors import ConfigError, InputError, describe
-from sgeval.predictors._smo import np_mean
+from sgeval._validation import check_int, check_interval, check_positive
+from sgeval.errors import ConfigError, describe
+from sgeval.predictors._numba.window import I_HLEN, I_N, I_NP, append_history, fallback_mean
+from sgeval.predictors.base import BasePredictor
 
 __all__ = ["RLSPredictor"]
-
-_I_N = 0  # inputs since reset
-_I_HLEN = 1  # valid entries of hist
-_I_NP = 2  # pairs learned
 
 
 @njit(cache=True, error_model="numpy")
@@ -59,8 +50,8 @@ def _push(
     forgetting: float,
     bias: bool,
 ) -> None:
-    n = ints[_I_N]
-    hlen = ints[_I_HLEN]
+    n = ints[I_N]
+    hlen = ints[I_HLEN]
     p = w.shape[0]
     if n >= window:
         _regressor(hist, hlen, phi, window, bias)
@@ -78,25 +69,15 @@ def _push(
             w[i] += gain * err
             for j in range(p):
                 P[i, j] = (P[i, j] - gain * Pphi[j]) / forgetting
-        ints[_I_NP] += 1
-    cap = hist.shape[0]
-    if hlen < cap:
-        hist[hlen] = psi
-        ints[_I_HLEN] = hlen + 1
-    else:
-        for i in range(cap - 1):
-            hist[i] = hist[i + 1]
-        hist[cap - 1] = psi
-    ints[_I_N] = n + 1
+        ints[I_NP] += 1
+    append_history(hist, ints, psi)
 
 
 @njit(cache=True, error_model="numpy")
 def _forecast(hist: Any, ints: Any, w: Any, phi: Any, window: int, bias: bool) -> float:
-    if ints[_I_NP] == 0:
-        if ints[_I_N] == 0:
-            return 0.0
-        return np_mean(hist, ints[_I_HLEN])
-    _regressor(hist, ints[_I_HLEN], phi, window, bias)
+    if ints[I_NP] == 0:
+        return fallback_mean(hist, ints)
+    _regressor(hist, ints[I_HLEN], phi, window, bias)
     f = 0.0
     for i in range(w.shape[0]):
         f += w[i] * phi[i]
@@ -122,7 +103,7 @@ def _run(
         _push(psis[j], hist, ints, w, P, phi, Pphi, window, forgetting, bias)
 
 
-class RLSPredictor:
+class RLSPredictor(BasePredictor):
     """Recursive least squares forecaster of the next input from the last ``window`` inputs.
 
     Args:
@@ -134,6 +115,14 @@ class RLSPredictor:
     Raises:
         ConfigError: an argument is out of range or of the wrong type.
     """
+
+    # the state arrays (set together by reset() and load_state_dict())
+    _hist: NDArray[np.float64]
+    _ints: NDArray[np.int64]
+    _w: NDArray[np.float64]
+    _P: NDArray[np.float64]
+    _phi: NDArray[np.float64]
+    _Pphi: NDArray[np.float64]
 
     def __init__(
         self,
@@ -150,21 +139,23 @@ class RLSPredictor:
             raise ConfigError(f"bias must be a bool, got {describe(bias)}")
         self.bias = bool(bias)
         self._p = self.window + (1 if self.bias else 0)
-        self._alloc()
+        vars(self).update(self._allocated())
 
-    def _alloc(self) -> None:
+    def _allocated(self) -> dict[str, Any]:
         p = self._p
-        self._hist = np.zeros(self.window, dtype=np.float64)
-        self._ints = np.zeros(4, dtype=np.int64)
-        self._w = np.zeros(p, dtype=np.float64)
-        self._P = self.delta * np.eye(p, dtype=np.float64)
-        self._phi = np.zeros(p, dtype=np.float64)
-        self._Pphi = np.zeros(p, dtype=np.float64)
+        return {
+            "_hist": np.zeros(self.window, dtype=np.float64),
+            "_ints": np.zeros(4, dtype=np.int64),
+            "_w": np.zeros(p, dtype=np.float64),
+            "_P": self.delta * np.eye(p, dtype=np.float64),
+            "_phi": np.zeros(p, dtype=np.float64),
+            "_Pphi": np.zeros(p, dtype=np.float64),
+        }
 
     @property
     def n_inputs(self) -> int:
         """Inputs seen since the last reset."""
-        return int(self._ints[_I_N])
+        return int(self._ints[I_N])
 
     @property
     def weights(self) -> NDArray[np.float64]:
@@ -173,19 +164,13 @@ class RLSPredictor:
 
     def reset(self) -> None:
         """Forget every input (called at the start of each action)."""
-        self._alloc()
+        vars(self).update(self._allocated())
 
     def predict_next(self) -> float:
         """Forecast the next input."""
         return float(_forecast(self._hist, self._ints, self._w, self._phi, self.window, self.bias))
 
-    def update(self, psi: float) -> None:
-        """Learn from the input that has just arrived.
-
-        Raises:
-            InputError: ``psi`` is not a finite real number.
-        """
-        value = check_input("psi", psi)
+    def _learn(self, value: float) -> None:
         _push(
             value,
             self._hist,
@@ -199,23 +184,9 @@ class RLSPredictor:
             self.bias,
         )
 
-    def predict_sequence(self, psis: Any) -> NDArray[np.float64]:
-        """Forecasts for ``psis`` one after the other (one compiled call), equal to
-        ``[predict_next(); update(psi)]`` for each ``psi`` in turn.
-
-        Args:
-            psis: shape ``(m,)``, the inputs in arrival order.
-
-        Returns:
-            shape ``(m,)``: element ``j`` is the forecast made before ``psis[j]`` arrived.
-
-        Raises:
-            InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
-        """
-        arr = np.ascontiguousarray(check_inputs("psis", psis))
-        out = np.empty(arr.shape[0], dtype=np.float64)
+    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         _run(
-            arr,
+            psis,
             out,
             self._hist,
             self._ints,
@@ -227,7 +198,8 @@ class RLSPredictor:
             self.forgetting,
             self.bias,
         )
-        return out
+
+    # ------------------------------------------------------------------ persistence
 
     def _config(self) -> dict[str, Any]:
         return {
@@ -240,54 +212,31 @@ class RLSPredictor:
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: ``config``, ``n_inputs``, ``history``
         (the last ``window`` inputs), ``weights`` (p,) and ``P`` (p, p)."""
+        return super().state_dict()
+
+    def _state_keys(self) -> tuple[str, ...]:
+        return ("n_inputs", "history", "weights", "P")
+
+    def _state(self) -> dict[str, Any]:
         return {
-            "config": self._config(),
             "n_inputs": self.n_inputs,
-            "history": self._hist[: int(self._ints[_I_HLEN])].copy(),
+            "history": self._hist[: int(self._ints[I_HLEN])].copy(),
             "weights": self._w.copy(),
             "P": self._P.copy(),
         }
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a state produced by :meth:`state_dict` of an identically configured
-        predictor.
-
-        Raises:
-            ConfigError: the state was made with another configuration.
-            InputError: the state is malformed.
-        """
-        if not isinstance(state, dict):
-            raise InputError(f"state must be a dict, got {describe(state)}")
-        for key in ("config", "n_inputs", "history", "weights", "P"):
-            if key not in state:
-                raise InputError(f"state is missing the key {key!r}")
-        if not plain_equal(state["config"], self._config()):
-            raise ConfigError(
-                f"state config must equal this predictor's {self._config()}, "
-                f"got {describe(state['config'])}"
-            )
-        n = check_int("state['n_inputs']", state["n_inputs"], minimum=0)
-        hist = as_finite_array("state['history']", state["history"], ndim=1)
-        w = as_finite_array("state['weights']", state["weights"], ndim=1)
-        P = as_finite_array("state['P']", state["P"], ndim=2)
-        if hist.shape[0] != min(n, self.window):
-            raise InputError(
-                f"state['history'] must hold min(n_inputs, {self.window}) inputs, "
-                f"got {hist.shape[0]}"
-            )
-        if w.shape != (self._p,) or P.shape != (self._p, self._p):
-            raise InputError(
-                f"state['weights'] and state['P'] must have shapes {(self._p,)} and "
-                f"{(self._p, self._p)}, got {w.shape} and {P.shape}"
-            )
-        self._alloc()
-        self._hist[: hist.shape[0]] = hist
-        self._ints[_I_N] = n
-        self._ints[_I_HLEN] = hist.shape[0]
-        self._ints[_I_NP] = max(0, n - self.window)
-        self._w[:] = w
-        self._P[:] = P
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self._config().items())
-        return f"{type(self).__name__}({args})"
+    def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
+        n, hist = self._checked_history(state, self.window)
+        p = self._p
+        # delta (hence P) may be any positive float: only finiteness is required here
+        w = self._checked_array(state, "weights", (p,), bound=math.inf)
+        P = self._checked_array(state, "P", (p, p), bound=math.inf)
+        attrs = self._allocated()
+        attrs["_hist"][: hist.shape[0]] = hist
+        ints = attrs["_ints"]
+        ints[I_N] = n
+        ints[I_HLEN] = hist.shape[0]
+        ints[I_NP] = max(0, n - self.window)
+        attrs["_w"][:] = w
+        attrs["_P"][:] = P
+        return attrs

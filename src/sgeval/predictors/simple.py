@@ -8,29 +8,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import (
-    check_finite_scalar,
-    check_input,
-    check_inputs,
-    check_int,
-)
-from sgeval.errors import ConfigError, describe
+from sgeval._validation import check_finite_scalar, check_int
+from sgeval.predictors.base import MAX_COUNT, BasePredictor
 
 __all__ = ["LastValuePredictor", "MeanPredictor"]
 
 
-def _check_psi(psi: Any) -> float:
-    return check_input("psi", psi)
-
-
-def _checked(state: Any, keys: tuple[str, ...]) -> Mapping[str, Any]:
-    if not isinstance(state, Mapping) or set(state) != set(keys):
-        raise ConfigError(f"state must be a dict with the keys {keys}, got {describe(state)}")
-    return state
-
-
-class LastValuePredictor:
+class LastValuePredictor(BasePredictor):
     """Forecasts the last input seen since the reset (``initial`` before any).
+
+    Its state dict holds ``config`` and ``last`` (the forecast).
 
     Example:
         >>> p = LastValuePredictor()
@@ -50,34 +37,32 @@ class LastValuePredictor:
         """The last input, or ``initial``."""
         return self._last
 
-    def update(self, psi: float) -> None:
-        """Remember ``psi``."""
-        self._last = _check_psi(psi)
+    def _learn(self, value: float) -> None:
+        self._last = value
 
-    def predict_sequence(self, psis: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Forecasts for ``psis`` one after the other (shape ``(n,)``)."""
-        x = check_inputs("psis", psis)
-        out = np.empty_like(x)
-        if len(x):
+    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        if len(psis):
             out[0] = self._last
-            out[1:] = x[:-1]
-            self._last = float(x[-1])
-        return out
+            out[1:] = psis[:-1]
+            self._last = float(psis[-1])
 
-    def state_dict(self) -> dict[str, Any]:
-        """The state, for an exact round trip."""
+    def _config(self) -> dict[str, Any]:
+        return {"initial": self.initial}
+
+    def _state_keys(self) -> tuple[str, ...]:
+        return ("last",)
+
+    def _state(self) -> dict[str, Any]:
         return {"last": self._last}
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict` (validated first; ConfigError naming the key)."""
-        self._last = check_finite_scalar("state['last']", _checked(state, ("last",))["last"])
-
-    def __repr__(self) -> str:
-        return f"LastValuePredictor(initial={self.initial!r})"
+    def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
+        return {"_last": check_finite_scalar("state['last']", state["last"])}
 
 
-class MeanPredictor:
+class MeanPredictor(BasePredictor):
     """Forecasts the mean of the inputs seen since the reset (``initial`` before any).
+
+    Its state dict holds ``config``, ``sum`` and ``n`` (the inputs' sum and count).
 
     Example:
         >>> p = MeanPredictor()
@@ -99,21 +84,20 @@ class MeanPredictor:
         """The mean so far, or ``initial``."""
         return self._sum / self._n if self._n else self.initial
 
-    def update(self, psi: float) -> None:
-        """Add ``psi`` to the mean."""
-        self._sum += _check_psi(psi)
+    def _learn(self, value: float) -> None:
+        self._sum += value
         self._n += 1
 
-    def state_dict(self) -> dict[str, Any]:
-        """The state, for an exact round trip."""
+    def _config(self) -> dict[str, Any]:
+        return {"initial": self.initial}
+
+    def _state_keys(self) -> tuple[str, ...]:
+        return ("sum", "n")
+
+    def _state(self) -> dict[str, Any]:
         return {"sum": self._sum, "n": self._n}
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict` (validated first; ConfigError naming the key)."""
-        checked = _checked(state, ("sum", "n"))
-        total = check_finite_scalar("state['sum']", checked["sum"])
-        n = check_int("state['n']", checked["n"], minimum=0)
-        self._sum, self._n = total, n
-
-    def __repr__(self) -> str:
-        return f"MeanPredictor(initial={self.initial!r})"
+    def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
+        total = check_finite_scalar("state['sum']", state["sum"])
+        n = check_int("state['n']", state["n"], minimum=0, maximum=MAX_COUNT)
+        return {"_sum": total, "_n": n}

@@ -19,19 +19,18 @@ last :meth:`~SVRPredictor.reset` and ``n = len(h)``.
 Engines:
 
 * ``"sklearn"``: refits :class:`sklearn.svm.SVR` at every forecast (the reference).
-* ``"exact"`` (default): a numba port of libsvm's SMO (see :mod:`._smo`) that
-  reproduces the reference to floating-point noise (tested to ``1e-9``; on every
-  stream tried so far, over 20,000 benchmark inputs and the tests, the forecasts
-  and even libsvm's iteration counts were identical bit for bit).
+* ``"exact"`` (default): a numba port of libsvm's SMO (see :mod:`._numba.libsvm`),
+  operation by operation, meant to give the reference's forecasts bit for bit
+  (``tests/predictors/test_smo_exact.py`` asserts equality on fixed streams and
+  ``1e-9`` on arbitrary ones).
 * ``"fast"``: the same dual problem warm-started from the previous forecast's
   multipliers (a new pair enters with ``alpha = alpha* = 0``; when the oldest
   pair leaves a full window the newcomer takes over its coefficient, which keeps
   ``sum(alpha - alpha*) = 0``), stopped by the same rule (maximal KKT violation
   below ``tol``), with the kernel in double precision and a vectorised ``exp``
-  (see :mod:`._smo_fast`: branch-free working-set selection, no shrinking).
-  It agrees with ``"exact"`` to the solver's tolerance, not bit for bit: on the
-  benchmark streams (amplitudes 0.5 to 9.5) the forecasts differ by about 1e-4
-  (median), 7e-3 (99th percentile) and at most 0.04.
+  (see :mod:`._numba.warm`: branch-free working-set selection, no shrinking).
+  It agrees with ``"exact"`` to the solver's tolerance, not bit for bit (the
+  measured gaps are in ``docs/performance.md``).
 
 For the numba engines :meth:`SVRPredictor.predict_sequence` runs a whole action
 in one compiled call.
@@ -47,31 +46,44 @@ Example:
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sgeval._validation import (
-    as_finite_array,
     check_choice,
     check_finite_scalar,
-    check_input,
-    check_inputs,
     check_int,
     check_positive,
-    plain_equal,
 )
-from sgeval.errors import ConfigError, InputError, describe
-from sgeval.predictors import _smo, _smo_fast
+from sgeval.errors import ConfigError, describe
+from sgeval.predictors._numba import engine, warm
+from sgeval.predictors._numba.window import (
+    F_FORECAST,
+    F_KGAMMA,
+    I_CACHED,
+    I_FV,
+    I_HLEN,
+    I_N,
+    I_NP,
+    Params,
+    allocate,
+    push,
+    push_history,
+)
+from sgeval.predictors.base import WindowedPredictor
+from sgeval.predictors.registry import ENGINES
 
-__all__ = ["SVRPredictor"]
+__all__ = ["ENGINES", "FEATURES", "SVRPredictor"]
 
-ENGINES = ("sklearn", "exact", "fast")
 FEATURES = ("ar", "time")
+_BASE_KEYS = ("n_inputs", "history", "cached_forecast")
+_WARM_KEYS = ("alpha", "alpha_star", "f", "f_valid", "kernel_gamma")
 
 
-class SVRPredictor:
+class SVRPredictor(WindowedPredictor):
     """Epsilon-SVR forecaster of the next sensor input, trained on the current action.
 
     Args:
@@ -105,8 +117,7 @@ class SVRPredictor:
         min_samples: int = 1,
     ) -> None:
         self.engine = check_choice("engine", engine, ENGINES)
-        self.features = check_choice("features", features, FEATURES)
-        self.window = check_int("window", window, minimum=1)
+        self._init_window(features, window, max_samples, min_samples)
         self.C = check_positive("C", C)
         self.epsilon = check_positive("epsilon", epsilon, allow_zero=True)
         if isinstance(gamma, str):
@@ -119,48 +130,26 @@ class SVRPredictor:
                     f"gamma must be 'scale' or a positive float, got {describe(gamma)}"
                 ) from exc
         self.tol = check_positive("tol", tol)
-        self.max_samples = check_int("max_samples", max_samples, minimum=1)
-        self.min_samples = check_int("min_samples", min_samples, minimum=1)
-        if self.min_samples > self.max_samples:
-            raise ConfigError(
-                f"min_samples must be <= max_samples={self.max_samples}, got {min_samples!r}"
-            )
-        self._dim = self.window if self.features == "ar" else 1
-        # enough history for the query and the oldest kept pair (and for A9's mean)
-        self._cap = self.max_samples + (self.window if self.features == "ar" else 0)
-        self._alloc()
+        self._pr = Params(
+            exact=self.engine == "exact",
+            time_features=self.features == "time",
+            window=self.window,
+            min_samples=self.min_samples,
+            C=self.C,
+            epsilon=self.epsilon,
+            gamma=-1.0 if isinstance(self.gamma, str) else float(self.gamma),  # <= 0: "scale"
+            tol=self.tol,
+            shrinking=True,
+            max_iter=-1,
+        )
+        self._st, self._sc = allocate(self.max_samples, self._dim, self._cap)
 
     # ------------------------------------------------------------------ state
-
-    def _alloc(self) -> None:
-        ms, d = self.max_samples, self._dim
-        self._hist = np.zeros(self._cap, dtype=np.float64)
-        self._ints = np.zeros(8, dtype=np.int64)
-        self._fl = np.full(4, np.nan, dtype=np.float64)
-        if self.engine == "sklearn":
-            return
-        self._PX = np.zeros((ms, d), dtype=np.float64)
-        self._Py = np.zeros(ms, dtype=np.float64)
-        self._xsq = np.zeros(ms, dtype=np.float64)
-        self._D = np.zeros((ms, ms), dtype=np.float64)
-        # exact engine: float32-rounded kernel values (libsvm's Qfloat) held in float64
-        self._K = np.zeros((ms, ms), dtype=np.float64)
-        self._qdiag = np.zeros(ms, dtype=np.float64)
-        self._kvalid = np.zeros(ms, dtype=np.int8)
-        self._ap = np.zeros(ms, dtype=np.float64)
-        self._an = np.zeros(ms, dtype=np.float64)
-        self._fv = np.zeros(ms, dtype=np.float64)  # fast engine: K (alpha - alpha*)
-        self._R = np.zeros((ms, ms), dtype=np.float64)  # fast engine: 1 / curvature
-        self._rvalid = np.zeros(ms, dtype=np.int8)
-        self._wf = np.zeros((8, 2 * ms), dtype=np.float64)
-        self._wi = np.zeros((3, 2 * ms), dtype=np.int64)
-        self._wb = np.zeros((2, 2 * ms), dtype=np.int8)
-        self._wv = np.zeros((2, ms * d), dtype=np.float64)
 
     @property
     def n_inputs(self) -> int:
         """Inputs seen since the last reset."""
-        return int(self._ints[_smo.I_N])
+        return int(self._st.ints[I_N])
 
     @property
     def n_pairs(self) -> int:
@@ -169,10 +158,10 @@ class SVRPredictor:
 
     def reset(self) -> None:
         """Forget every input (called at the start of each action)."""
-        self._alloc()
+        self._st, self._sc = allocate(self.max_samples, self._dim, self._cap)
 
     def _history(self) -> NDArray[np.float64]:
-        return self._hist[: int(self._ints[_smo.I_HLEN])]
+        return self._st.hist[: int(self._st.ints[I_HLEN])]
 
     # ------------------------------------------------------------------ protocol
 
@@ -180,169 +169,21 @@ class SVRPredictor:
         """Forecast the next input from the inputs seen since the last reset."""
         if self.engine == "sklearn":
             return self._forecast_sklearn()
-        if self.engine == "exact":
-            return float(
-                _smo.forecast_exact(
-                    self._hist,
-                    self._ints,
-                    self._fl,
-                    self._PX,
-                    self._Py,
-                    self._D,
-                    self._K,
-                    self._qdiag,
-                    self._kvalid,
-                    self._wf,
-                    self._wi,
-                    self._wb,
-                    self._wv,
-                    self.features == "time",
-                    self.min_samples,
-                    self.C,
-                    self.epsilon,
-                    self._gamma_arg(),
-                    self.tol,
-                    True,
-                    -1,
-                )
-            )
-        return float(_smo_fast.forecast(self._fast_state(), self._fast_params()))
+        return float(engine.forecast(self._st, self._sc, self._pr))
 
-    def update(self, psi: float) -> None:
-        """Learn from the input that has just arrived.
-
-        Raises:
-            InputError: ``psi`` is not a finite real number.
-        """
-        value = check_input("psi", psi)
+    def _learn(self, value: float) -> None:
         if self.engine == "sklearn":
-            self._push_python(value)
+            push_history(self._st, value)
         else:
-            self._push_compiled(value)
+            push(self._st, self._pr, value)
 
-    def predict_sequence(self, psis: Any) -> NDArray[np.float64]:
-        """Forecasts for ``psis`` one after the other, learning each as it arrives.
-
-        Equal to ``[predict_next(); update(psi)]`` for each ``psi`` in turn, continuing
-        from the current state; for the numba engines the whole sequence runs in one
-        compiled call.
-
-        Args:
-            psis: shape ``(m,)``, the inputs in arrival order.
-
-        Returns:
-            shape ``(m,)``: element ``j`` is the forecast made before ``psis[j]`` arrived.
-
-        Raises:
-            InputError: ``psis`` is not a finite 1-D array (the state is then unchanged).
-        """
-        arr = np.ascontiguousarray(check_inputs("psis", psis))
-        out = np.empty(arr.shape[0], dtype=np.float64)
+    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         if self.engine == "sklearn":
-            for j in range(arr.shape[0]):
-                out[j] = self._forecast_sklearn()
-                self._push_python(float(arr[j]))
-        elif self.engine == "exact":
-            _smo.run_exact(
-                arr,
-                out,
-                self._hist,
-                self._ints,
-                self._fl,
-                self._PX,
-                self._Py,
-                self._xsq,
-                self._D,
-                self._K,
-                self._qdiag,
-                self._kvalid,
-                self._ap,
-                self._an,
-                self._wf,
-                self._wi,
-                self._wb,
-                self._wv,
-                self.features == "time",
-                self.window,
-                self.min_samples,
-                self.C,
-                self.epsilon,
-                self._gamma_arg(),
-                self.tol,
-                True,
-                -1,
-            )
+            super()._run(psis, out)
         else:
-            _smo_fast.run(arr, out, self._fast_state(), self._fast_params())
-        return out
+            engine.run(psis, out, self._st, self._sc, self._pr)
 
-    # ------------------------------------------------------------------ engines
-
-    def _gamma_arg(self) -> float:
-        """gamma for the compiled kernels: <= 0 selects the "scale" rule."""
-        return -1.0 if isinstance(self.gamma, str) else float(self.gamma)
-
-    def _fast_state(self) -> _smo_fast.FastState:
-        return _smo_fast.FastState(
-            self._hist,
-            self._ints,
-            self._fl,
-            self._PX,
-            self._Py,
-            self._xsq,
-            self._D,
-            self._K,
-            self._qdiag,
-            self._kvalid,
-            self._ap,
-            self._an,
-            self._fv,
-            self._R,
-            self._rvalid,
-            self._wf,
-            self._wv,
-        )
-
-    def _fast_params(self) -> _smo_fast.FastParams:
-        return _smo_fast.FastParams(
-            self.features == "time",
-            self.window,
-            self.min_samples,
-            self.C,
-            self.epsilon,
-            self._gamma_arg(),
-            self.tol,
-            -1,
-        )
-
-    def _push_python(self, value: float) -> None:
-        hlen = int(self._ints[_smo.I_HLEN])
-        if hlen < self._cap:
-            self._hist[hlen] = value
-            self._ints[_smo.I_HLEN] = hlen + 1
-        else:
-            self._hist[:-1] = self._hist[1:]
-            self._hist[-1] = value
-        self._ints[_smo.I_N] += 1
-        self._ints[_smo.I_CACHED] = 0
-
-    def _push_compiled(self, value: float) -> None:
-        _smo.push_input(
-            value,
-            self._hist,
-            self._ints,
-            self._PX,
-            self._Py,
-            self._xsq,
-            self._D,
-            self._K,
-            self._qdiag,
-            self._kvalid,
-            self._ap,
-            self._an,
-            self.features == "time",
-            self.window,
-        )
+    # ------------------------------------------------------------------ reference engine
 
     def training_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The current training pairs and query.
@@ -370,8 +211,9 @@ class SVRPredictor:
         return X, y, q
 
     def _forecast_sklearn(self) -> float:
-        if self._ints[_smo.I_CACHED] == 1:
-            return float(self._fl[_smo.F_FORECAST])
+        ints, fl = self._st.ints, self._st.fl
+        if ints[I_CACHED] == 1:
+            return float(fl[F_FORECAST])
         if self.n_pairs < self.min_samples:
             h = self._history()
             f = float(np.mean(h)) if h.shape[0] > 0 else 0.0
@@ -389,8 +231,8 @@ class SVRPredictor:
             )
             model.fit(X, y)
             f = float(model.predict(q.reshape(1, -1))[0])
-        self._fl[_smo.F_FORECAST] = f
-        self._ints[_smo.I_CACHED] = 1
+        fl[F_FORECAST] = f
+        ints[I_CACHED] = 1
         return f
 
     def _sklearn_gamma(self, X: NDArray[np.float64]) -> str | float:
@@ -418,6 +260,9 @@ class SVRPredictor:
             "min_samples": self.min_samples,
         }
 
+    def _state_keys(self) -> tuple[str, ...]:
+        return _BASE_KEYS + (_WARM_KEYS if self.engine == "fast" else ())
+
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly where this predictor is.
 
@@ -426,115 +271,75 @@ class SVRPredictor:
             (the last inputs kept, oldest first), ``cached_forecast`` (the forecast
             already made for the current state, or None) and, for ``engine="fast"``,
             ``alpha``/``alpha_star`` (warm-start multipliers of the pairs, oldest first),
-            ``f`` (their kernel expansion ``K (alpha - alpha*)``, kept across forecasts)
+            ``f`` (their kernel expansion ``K (alpha - alpha*)``, kept across forecasts),
             ``f_valid`` (how many leading entries of ``f`` are up to date) and
             ``kernel_gamma`` (the gamma of the kernel values held, or None).
         """
-        cached = float(self._fl[_smo.F_FORECAST]) if self._ints[_smo.I_CACHED] == 1 else None
+        return super().state_dict()
+
+    def _state(self) -> dict[str, Any]:
+        st = self._st
+        cached = float(st.fl[F_FORECAST]) if st.ints[I_CACHED] == 1 else None
         state: dict[str, Any] = {
-            "config": self._config(),
             "n_inputs": self.n_inputs,
             "history": self._history().copy(),
             "cached_forecast": cached,
         }
         if self.engine == "fast":
-            npairs = int(self._ints[_smo.I_NP])
-            state["alpha"] = self._ap[:npairs].copy()
-            state["alpha_star"] = self._an[:npairs].copy()
-            state["f"] = self._fv[:npairs].copy()
-            state["f_valid"] = int(self._ints[_smo.I_FV])
-            kg = float(self._fl[_smo.F_KGAMMA])
+            npairs = int(st.ints[I_NP])
+            state["alpha"] = st.ap[:npairs].copy()
+            state["alpha_star"] = st.an[:npairs].copy()
+            state["f"] = st.fv[:npairs].copy()
+            state["f_valid"] = int(st.ints[I_FV])
+            kg = float(st.fl[F_KGAMMA])
             state["kernel_gamma"] = None if math.isnan(kg) else kg
         return state
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a state produced by :meth:`state_dict` of an identically configured
-        predictor; forecasts then continue exactly as they would have.
-
-        Raises:
-            ConfigError: the state was made by a predictor with another configuration.
-            InputError: the state is malformed.
-        """
-        if not isinstance(state, dict):
-            raise InputError(f"state must be a dict, got {describe(state)}")
-        for key in ("config", "n_inputs", "history", "cached_forecast"):
-            if key not in state:
-                raise InputError(f"state is missing the key {key!r}")
-        if not plain_equal(state["config"], self._config()):
-            raise ConfigError(
-                f"state config must equal this predictor's {self._config()}, "
-                f"got {describe(state['config'])}"
-            )
-        n = check_int("state['n_inputs']", state["n_inputs"], minimum=0)
-        hist = as_finite_array("state['history']", state["history"], ndim=1)
-        if hist.shape[0] != min(n, self._cap):
-            raise InputError(
-                f"state['history'] must hold min(n_inputs, {self._cap}) = "
-                f"{min(n, self._cap)} inputs, got {hist.shape[0]}"
-            )
+    def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
+        n, hist = self._checked_window_history(state)
         cached = state["cached_forecast"]
         if cached is not None:
             cached = check_finite_scalar("state['cached_forecast']", cached)
         kept_pairs = self.n_pairs_for(n)
-        warm = self._check_warm_state(state, kept_pairs) if self.engine == "fast" else None
-        self._alloc()
+        warm_state = self._check_warm_state(state, kept_pairs) if self.engine == "fast" else None
+        st, sc = allocate(self.max_samples, self._dim, self._cap)
         if self.engine == "sklearn":
-            self._hist[: hist.shape[0]] = hist
-            self._ints[_smo.I_HLEN] = hist.shape[0]
-            self._ints[_smo.I_N] = n
+            st.hist[: hist.shape[0]] = hist
+            st.ints[I_HLEN] = hist.shape[0]
+            st.ints[I_N] = n
         else:
             # Replay the kept inputs: pairs and squared distances are deterministic
             # functions of them, computed entry by entry as before.
-            self._ints[_smo.I_N] = n - hist.shape[0]
+            st.ints[I_N] = n - hist.shape[0]
             for value in hist:
-                self._push_compiled(float(value))
-        if warm is not None:
-            ap, an, fv, f_valid, kernel_gamma = warm
+                push(st, self._pr, float(value))
+        if warm_state is not None:
+            ap, an, fv, f_valid, kernel_gamma = warm_state
             if kernel_gamma is not None:
                 # kernel values are a deterministic function of (D, gamma): recomputing
                 # them gives the values held before (f is overwritten just below)
-                _smo_fast.kernel(
-                    self._fast_state(), kept_pairs, kernel_gamma, self.features == "time"
-                )
-            self._ap[:kept_pairs] = ap
-            self._an[:kept_pairs] = an
-            self._fv[:kept_pairs] = fv
-            self._ints[_smo.I_FV] = f_valid
+                warm.kernel(st, sc, kept_pairs, kernel_gamma, self.features == "time")
+            st.ap[:kept_pairs] = ap
+            st.an[:kept_pairs] = an
+            st.fv[:kept_pairs] = fv
+            st.ints[I_FV] = f_valid
         if cached is not None:
-            self._fl[_smo.F_FORECAST] = cached
-            self._ints[_smo.I_CACHED] = 1
+            st.fl[F_FORECAST] = cached
+            st.ints[I_CACHED] = 1
+        return {"_st": st, "_sc": sc}
 
     def _check_warm_state(
-        self, state: dict[str, Any], kept_pairs: int
+        self, state: Mapping[str, Any], kept_pairs: int
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, float | None]:
-        for key in ("alpha", "alpha_star", "f", "f_valid", "kernel_gamma"):
-            if key not in state:
-                raise InputError(f"state is missing the key {key!r}")
-        ap = as_finite_array("state['alpha']", state["alpha"], ndim=1)
-        an = as_finite_array("state['alpha_star']", state["alpha_star"], ndim=1)
-        fv = as_finite_array("state['f']", state["f"], ndim=1)
-        shapes = (ap.shape[0], an.shape[0], fv.shape[0])
-        if shapes != (kept_pairs,) * 3:
-            raise InputError(
-                f"state['alpha'], ['alpha_star'] and ['f'] must have {kept_pairs} "
-                f"entries, got {shapes}"
-            )
-        if np.any((ap < 0) | (ap > self.C) | (an < 0) | (an > self.C)):
-            raise InputError(f"state['alpha'] and ['alpha_star'] must lie in [0, C={self.C}]")
-        f_valid = check_int("state['f_valid']", state["f_valid"], minimum=0)
-        if f_valid > kept_pairs:
-            raise InputError(f"state['f_valid'] must be <= {kept_pairs}, got {f_valid!r}")
+        shape = (kept_pairs,)
+        ap = self._checked_array(state, "alpha", shape)
+        an = self._checked_array(state, "alpha_star", shape)
+        fv = self._checked_array(state, "f", shape)
+        for key, arr in (("alpha", ap), ("alpha_star", an)):
+            if np.any((arr < 0) | (arr > self.C)):
+                raise ConfigError(f"state[{key!r}] must lie in [0, C={self.C}]")
+        f_valid = check_int("state['f_valid']", state["f_valid"], minimum=0, maximum=kept_pairs)
         kernel_gamma = state["kernel_gamma"]
         if kernel_gamma is not None:
             kernel_gamma = check_positive("state['kernel_gamma']", kernel_gamma)
         return ap, an, fv, f_valid, kernel_gamma
-
-    def n_pairs_for(self, n: int) -> int:
-        """Number of training pairs after ``n`` inputs."""
-        if self.features == "ar":
-            return max(0, min(n - self.window, self.max_samples))
-        return min(n, self.max_samples)
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self._config().items())
-        return f"{type(self).__name__}({args})"

@@ -1,0 +1,10 @@
+"""Compiled code of the SVR engines (numba), layered bottom-up:
+
+* :mod:`.numerics`: exact arithmetic (intrinsics, ``exp``, ``ddot``, NumPy's sums);
+* :mod:`.window`: the state layout (:class:`~.window.State`, :class:`~.window.Scratch`,
+  :class:`~.window.Params`), pushing inputs, the query point and the gamma rule;
+* :mod:`.smo`: what both solvers share (two-variable step, intercept rule);
+* :mod:`.libsvm`: the exact engine, libsvm's SMO bit for bit;
+* :mod:`.warm`: the fast engine, a warm-started vectorised SMO;
+* :mod:`.engine`: forecast and run, for either engine.
+"""

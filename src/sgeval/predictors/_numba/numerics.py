@@ -1,0 +1,372 @@
+"""Exact arithmetic for the compiled engines: numba intrinsics, ``exp``, dot products, sums.
+
+* :func:`fma`, :func:`select`, :func:`vmax`, :func:`vmin`: one LLVM instruction each
+  (``llvm.fma``, ``select``, ``llvm.maxnum``/``llvm.minnum``).  LLVM's loop vectoriser
+  turns a reduction into vector code only when it is built from ``select`` and
+  ``maxnum``/``minnum``; numba's ternaries and ``max``/``min`` compile to branches it does
+  not recognise.  None of them rounds differently from the branchy form (``vmax``/``vmin``
+  return one of their arguments, up to the sign of a zero among equal values).
+* :func:`dot_fma`: a dot product as OpenBLAS's ``ddot`` forms short vectors.
+* :func:`exp_fast` (degree 13, within 2 ulp of the C library) and :func:`exp_poly7`
+  (degree 7, relative 7.5e-9): ``exp`` without a library call, so loops of it vectorise.
+* :func:`np_sum`, :func:`np_mean`, :func:`np_var`: NumPy's pairwise summation, bit for bit.
+
+Never compile :func:`exp_reduce`, or anything that inlines it, with ``fastmath``
+including ``reassoc``: LLVM then folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the
+result silently becomes ``2^k``.  Nothing in this package uses ``fastmath``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+__all__ = [
+    "dot_fma",
+    "exp_fast",
+    "exp_fast_array",
+    "exp_poly7",
+    "exp_poly7_array",
+    "exp_reduce",
+    "float_to_bits",
+    "fma",
+    "np_mean",
+    "np_sum",
+    "np_var",
+    "select",
+    "vmax",
+    "vmin",
+]
+
+# --------------------------------------------------------------------------- intrinsics
+
+
+@intrinsic
+def _fma_intrinsic(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+    """``a * b + c`` with one rounding (LLVM's ``llvm.fma.f64``, exact on any CPU)."""
+    if not all(isinstance(t, types.Float) for t in (a, b, c)):
+        return None
+    sig = types.float64(a, b, c)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        dbl = ir.DoubleType()
+        fnty = ir.FunctionType(dbl, [dbl, dbl, dbl])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64")
+        vals = [
+            context.cast(builder, v, t, types.float64)
+            for v, t in zip(args, signature.args, strict=True)
+        ]
+        return builder.call(fn, vals)
+
+    return sig, codegen
+
+
+@intrinsic
+def _bits_to_float_intrinsic(typingctx: Any, v: Any) -> Any:
+    """Reinterpret the bits of an int64 as a float64."""
+    if not isinstance(v, types.Integer):
+        return None
+    sig = types.float64(v)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        val = context.cast(builder, args[0], signature.args[0], types.int64)
+        return builder.bitcast(val, ir.DoubleType())
+
+    return sig, codegen
+
+
+@intrinsic
+def _float_to_bits_intrinsic(typingctx: Any, v: Any) -> Any:
+    """Reinterpret the bits of a float64 as an int64."""
+    if not isinstance(v, types.Float):
+        return None
+    sig = types.int64(v)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        val = context.cast(builder, args[0], signature.args[0], types.float64)
+        return builder.bitcast(val, ir.IntType(64))
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def fma(a: float, b: float, c: float) -> float:
+    """``a * b + c`` with one rounding."""
+    return _fma_intrinsic(a, b, c)  # type: ignore[call-arg]
+
+
+@njit(cache=True, inline="always")
+def _bits_to_float(v: int) -> float:
+    """The float64 whose bits are the int64 ``v``."""
+    return _bits_to_float_intrinsic(v)  # type: ignore[call-arg]
+
+
+@njit(cache=True, inline="always")
+def float_to_bits(v: float) -> int:
+    """The bits of the float64 ``v`` as an int64."""
+    return _float_to_bits_intrinsic(v)  # type: ignore[call-arg]
+
+
+def _binary_f64(name: str) -> Any:
+    @intrinsic
+    def impl(typingctx: Any, a: Any, b: Any) -> Any:
+        if not all(isinstance(t, types.Float) for t in (a, b)):
+            return None
+        sig = types.float64(a, b)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            dbl = ir.DoubleType()
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(dbl, [dbl, dbl]), name
+            )
+            vals = [
+                context.cast(builder, v, t, types.float64)
+                for v, t in zip(args, signature.args, strict=True)
+            ]
+            return builder.call(fn, vals)
+
+        return sig, codegen
+
+    return impl
+
+
+_maxnum_intrinsic = _binary_f64("llvm.maxnum.f64")
+_minnum_intrinsic = _binary_f64("llvm.minnum.f64")
+
+
+@intrinsic
+def _select_intrinsic(typingctx: Any, cond: Any, a: Any, b: Any) -> Any:
+    """``cond ? a : b`` as one LLVM ``select`` (no branch)."""
+    if not isinstance(cond, types.Boolean) or not all(isinstance(t, types.Float) for t in (a, b)):
+        return None
+    sig = types.float64(cond, a, b)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        c = context.cast(builder, args[0], signature.args[0], types.boolean)
+        x = context.cast(builder, args[1], signature.args[1], types.float64)
+        y = context.cast(builder, args[2], signature.args[2], types.float64)
+        return builder.select(c, x, y)
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def vmax(a: float, b: float) -> float:
+    """The larger of ``a`` and ``b`` (``llvm.maxnum``)."""
+    return _maxnum_intrinsic(a, b)
+
+
+@njit(cache=True, inline="always")
+def vmin(a: float, b: float) -> float:
+    """The smaller of ``a`` and ``b`` (``llvm.minnum``)."""
+    return _minnum_intrinsic(a, b)
+
+
+@njit(cache=True, inline="always")
+def select(cond: bool, a: float, b: float) -> float:
+    """``a if cond else b`` as one ``select`` instruction."""
+    return _select_intrinsic(cond, a, b)  # type: ignore[call-arg]
+
+
+# --------------------------------------------------------------------------- exp and dot
+
+
+@njit(cache=True, error_model="numpy")
+def dot_fma(a: Any, b: Any) -> float:
+    """Dot product of two short vectors as OpenBLAS ``ddot`` forms it on x86-64.
+
+    OpenBLAS adds the elements that do not fill a SIMD block (all of them for
+    fewer than 16) with ``dot += y[i] * x[i]`` compiled to a fused multiply-add.
+    For one element this is the plain product.  Windows of 16 or more may differ
+    from OpenBLAS in the last bit (noise-level).
+    """
+    s = 0.0
+    for i in range(a.shape[0]):
+        s = fma(a[i], b[i], s)
+    return s
+
+
+_LOG2E = 1.4426950408889634
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_ROUND_SHIFT = 6755399441055744.0  # 1.5 * 2**52
+_ROUND_SHIFT_BITS = 0x4338000000000000  # its bit pattern
+
+
+@njit(cache=True, inline="always")
+def exp_reduce(x: float) -> tuple[float, float]:
+    """``x = k ln2 + r`` with ``|r| <= ln2 / 2``; returns ``(r, 2^k)``.  ``x`` is clamped
+    to ``[-708, 708]``; ``k`` is rounded by adding 1.5 * 2^52, and ``2^k`` is built
+    from its bits, so no float-to-int conversion blocks vectorisation.  Never compile it
+    (or a caller that inlines it) with ``fastmath`` including ``reassoc``: LLVM then
+    folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the result silently becomes 2^k."""
+    x = -708.0 if x < -708.0 else x
+    x = 708.0 if x > 708.0 else x
+    shifted = x * _LOG2E + _ROUND_SHIFT
+    kf = shifted - _ROUND_SHIFT
+    r = fma(-kf, _LN2_LO, fma(-kf, _LN2_HI, x))
+    k = float_to_bits(shifted) - _ROUND_SHIFT_BITS
+    return r, _bits_to_float((k + 1023) << 52)
+
+
+@njit(cache=True, inline="always")
+def exp_fast(x: float) -> float:
+    """``exp(x)`` without a library call, so loops of it vectorise.
+
+    Range reduction (:func:`exp_reduce`) and a degree-13 Taylor polynomial in
+    Horner form with fused multiply-adds; relative error about 2e-16 (within
+    2 ulp of the C library) on ``[-708, 708]``.
+    """
+    r, scale = exp_reduce(x)
+    p = 1.0 / 6227020800.0
+    p = fma(p, r, 1.0 / 479001600.0)
+    p = fma(p, r, 1.0 / 39916800.0)
+    p = fma(p, r, 1.0 / 3628800.0)
+    p = fma(p, r, 1.0 / 362880.0)
+    p = fma(p, r, 1.0 / 40320.0)
+    p = fma(p, r, 1.0 / 5040.0)
+    p = fma(p, r, 1.0 / 720.0)
+    p = fma(p, r, 1.0 / 120.0)
+    p = fma(p, r, 1.0 / 24.0)
+    p = fma(p, r, 1.0 / 6.0)
+    p = fma(p, r, 0.5)
+    p = fma(p, r, 1.0)
+    p = fma(p, r, 1.0)
+    return p * scale
+
+
+@njit(cache=True, error_model="numpy")
+def exp_fast_array(x: Any, out: Any) -> None:
+    """``out[i] = exp_fast(x[i])`` (vectorised)."""
+    for i in range(x.shape[0]):
+        out[i] = exp_fast(x[i])
+
+
+@njit(cache=True, inline="always")
+def exp_poly7(x: float) -> float:
+    """``exp(x)`` to a relative 7.5e-9 on ``[-708, 708]``: range reduction
+    (:func:`exp_reduce`) and a degree-7 Taylor polynomial (remainder at most
+    ``(ln2/2)^8 e^(ln2/2) / 8!``)."""
+    r, scale = exp_reduce(x)
+    p = 1.0 / 5040.0
+    p = fma(p, r, 1.0 / 720.0)
+    p = fma(p, r, 1.0 / 120.0)
+    p = fma(p, r, 1.0 / 24.0)
+    p = fma(p, r, 1.0 / 6.0)
+    p = fma(p, r, 0.5)
+    p = fma(p, r, 1.0)
+    p = fma(p, r, 1.0)
+    return p * scale
+
+
+@njit(cache=True, error_model="numpy")
+def exp_poly7_array(x: Any, out: Any) -> None:
+    """``out[i] = exp_poly7(x[i])`` (vectorised)."""
+    for i in range(x.shape[0]):
+        out[i] = exp_poly7(x[i])
+
+
+# --------------------------------------------------------------------------- NumPy's sums
+
+
+@njit(cache=True, error_model="numpy")
+def _pairwise_block(a: Any, lo: int, n: int) -> float:
+    """NumPy's pairwise-sum leaf (n <= 128): 8 interleaved partial sums."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    stop = n - (n % 8)
+    while i < stop:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True, error_model="numpy")
+def np_sum(a: Any, lo: int, n: int) -> float:
+    """Sum of ``a[lo:lo+n]`` with NumPy's pairwise summation (bit for bit ``a.sum()``).
+
+    NumPy splits a block longer than 128 into halves (the first a multiple of 8)
+    and adds the two sums; the recursion runs on an explicit stack here because
+    numba's cache cannot hold a recursive function called from another one.
+    """
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    depth = 2 * (int(math.log2(n)) + 2)
+    f_lo = np.empty(depth, dtype=np.int64)
+    f_n = np.empty(depth, dtype=np.int64)
+    f_done = np.empty(depth, dtype=np.int64)
+    vals = np.empty(depth, dtype=np.float64)
+    nv = 0
+    f_lo[0] = lo
+    f_n[0] = n
+    f_done[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        blo = f_lo[top]
+        bn = f_n[top]
+        if bn <= 128:
+            vals[nv] = _pairwise_block(a, blo, bn)
+            nv += 1
+        elif f_done[top] == 1:
+            nv -= 1
+            vals[nv - 1] = vals[nv - 1] + vals[nv]
+        else:
+            n2 = bn // 2
+            n2 -= n2 % 8
+            f_done[top] = 1  # stays below its halves; adds their sums when popped again
+            top += 1
+            f_lo[top] = blo + n2
+            f_n[top] = bn - n2
+            f_done[top] = 0
+            top += 1
+            f_lo[top] = blo
+            f_n[top] = n2
+            f_done[top] = 0
+            top += 1
+    return vals[0]
+
+
+@njit(cache=True, error_model="numpy")
+def np_mean(a: Any, n: int) -> float:
+    """``a[:n].mean()`` as NumPy computes it (``n >= 1``)."""
+    return np_sum(a, 0, n) / n
+
+
+@njit(cache=True, error_model="numpy")
+def np_var(a: Any, n: int, tmp: Any) -> float:
+    """``a[:n].var()`` as NumPy computes it; ``tmp`` is scratch of length >= n."""
+    mean = np_sum(a, 0, n) / n
+    for i in range(n):
+        d = a[i] - mean
+        tmp[i] = d * d
+    return np_sum(tmp, 0, n) / n
