@@ -66,3 +66,20 @@ def test_combine_is_elementwise_on_arrays() -> None:
     np.testing.assert_allclose(mean, full.mean(0))
     np.testing.assert_allclose(var, full.var(0))
     assert count == 3.0
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("mean", 1e200), ("var", 1e250), ("count", 1e30), ("mean", -1e101)]
+)
+def test_moments_state_out_of_the_reachable_range_is_refused(key: str, value: float) -> None:
+    # found by the fuzz suite: a finite mean of 1e200 was accepted, and the next update
+    # raised OverflowError from delta**2
+    state = {**RunningMoments.initial().to_dict(), key: value}
+    with pytest.raises(InputError, match=key):
+        RunningMoments.from_dict(state)
+
+
+def test_moments_update_at_the_bounds_stays_finite() -> None:
+    m = RunningMoments.from_dict({"mean": 1e100, "var": 1e200, "count": 2.0**53})
+    out = update_moments(m, [-1e100, 1e100])
+    assert np.isfinite([out.mean, out.var, out.count]).all()

@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sgeval._validation import MAX_INPUT
 from sgeval.errors import InputError
 
 __all__ = [
@@ -65,7 +66,10 @@ class RunningMoments:
         """Inverse of :meth:`to_dict`.
 
         Raises:
-            InputError: ``state`` is not such a dict (finite mean, var >= 0, count > 0).
+            InputError: ``state`` is not such a dict: ``abs(mean) <= MAX_INPUT``,
+                ``0 <= var <= MAX_INPUT**2``, ``0 < count <= 2**53`` (the ranges that
+                updating from inputs within ``+-MAX_INPUT`` can reach, and within which
+                the update's arithmetic cannot overflow).
         """
         keys = {"mean", "var", "count"}
         if not isinstance(state, dict) or set(state) != keys:
@@ -87,6 +91,10 @@ class RunningMoments:
                 raise InputError(f"moments[{key!r}] must be finite") from exc
             if not np.isfinite(values[key]):
                 raise InputError(f"moments[{key!r}] must be finite, got {v!r}")
+        limits = {"mean": MAX_INPUT, "var": MAX_INPUT**2, "count": float(2**53)}
+        for key, limit in limits.items():
+            if abs(values[key]) > limit:
+                raise InputError(f"moments[{key!r}] must be within +-{limit:g}, got {state[key]!r}")
         if values["var"] < 0 or values["count"] <= 0:
             raise InputError(f"moments must have var >= 0 and count > 0, got {state!r:.80}")
         return cls(mean=values["mean"], var=values["var"], count=values["count"])
@@ -109,7 +117,8 @@ def combine_moments(
     count = count_a + count_b
     delta = mean_b - mean_a
     mean = mean_a + delta * count_b / count
-    m2 = var_a * count_a + var_b * count_b + delta**2 * count_a * count_b / count
+    # delta * delta, not delta**2: a Python float power raises OverflowError
+    m2 = var_a * count_a + var_b * count_b + delta * delta * count_a * count_b / count
     return mean, m2 / count, count
 
 
