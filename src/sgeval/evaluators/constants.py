@@ -2,7 +2,7 @@
 
 Each method has a frozen dataclass. Fields that implement an entry of the
 ambiguity register (``docs/equations.md``, A1-A16) say so; their defaults are the
-readings of ``sge-equations.md``. :data:`REGISTER` lists every register entry
+readings given there. :data:`REGISTER` lists every register entry
 that lives on these constants, with its alternatives, and
 :func:`apply_reading` switches one (``apply_reading(c, "A1", "additive")``).
 """

@@ -2,8 +2,8 @@
 
 :data:`PAPER_RESULTS` has exactly the form of a run's ``summary.json`` (without the
 per-seed list, which the paper does not give), so a run and the paper can be read side
-by side with the same keys. Source: ``sge-equations.md`` section 5, checked against the
-paper's text.
+by side with the same keys. Source: the paper's Tables 5 and 9, as ``docs/reproduction.md``
+sets them beside the runs.
 """
 
 from __future__ import annotations

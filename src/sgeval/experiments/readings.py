@@ -1,6 +1,6 @@
 """Named readings of the ambiguity register, for the experiment configs.
 
-The register (``sge-equations.md`` section 4) has two kinds of entries:
+The register (``docs/equations.md``, "The ambiguity register") has two kinds of entries:
 
 * those that live on the evaluators' constants (A1-A6, A10, A13): they are
   :data:`sgeval.evaluators.REGISTER` and a config carries them in its ``readings``
@@ -142,7 +142,7 @@ AXES: dict[str, OptionEntry] = {
 }
 
 #: Named reading presets: name -> {register id: reading name}. ``"literal"`` is the
-#: reading of ``sge-equations.md`` (every default), and the default of every command.
+#: reading of ``docs/equations.md`` (every default), and the default of every command.
 READINGS: dict[str, dict[str, str]] = {"literal": {}}
 
 
