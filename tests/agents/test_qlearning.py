@@ -230,3 +230,35 @@ def test_a_table_too_large_to_allocate_is_refused_before_allocating() -> None:
     with pytest.raises(ConfigError, match="n_actions=5"):
         QLearningAgent(MAX_TABLE_ENTRIES // 4, 5)
     assert QLearningAgent(1000, 4).q.shape == (1000, 4)
+
+
+# -- QLearningConfig: the settings declared once ----------------------------------------------
+def test_agent_defaults_and_checks_come_from_the_config() -> None:
+    from sgeval.agents import QLearningConfig
+
+    assert QLearningAgent(3, 2).config == QLearningConfig() == QLearningConfig(0.3, 0.9, 0.01, 0.0)
+    with pytest.raises(ConfigError, match=r"alpha must lie in \(0.0, 1.0\], got 0"):
+        QLearningAgent(3, 2, alpha=0)
+    with pytest.raises(ConfigError, match="epsilon"):
+        QLearningConfig(epsilon=1.5)
+
+
+def test_every_caller_reuses_the_one_config() -> None:
+    from sgeval.agents import QLearningConfig
+    from sgeval.experiments import Table9Config
+    from sgeval.experiments.bench import NoisyTVConfig, VibrationGridBenchConfig
+
+    own = QLearningConfig.parameter_constraints()
+    for cls in (Table9Config, NoisyTVConfig, VibrationGridBenchConfig):
+        assert issubclass(cls, QLearningConfig)
+        for name in ("alpha", "gamma", "epsilon", "q_init"):
+            assert cls.parameter_constraints()[name] is own[name], (cls, name)
+            assert cls.field_docs()[name] == QLearningConfig.field_docs()[name]
+    cfg = Table9Config(alpha=0.5, epsilon=0.2)
+    assert cfg.qlearning == QLearningConfig(alpha=0.5, epsilon=0.2)
+    agent = QLearningAgent.from_config(4, 2, cfg, seed=1)
+    assert (agent.alpha, agent.epsilon, agent.gamma) == (0.5, 0.2, 0.9)
+    params = NoisyTVConfig(q_init=1.0).unit_params("none", 0)
+    assert params.qlearning == QLearningConfig(q_init=1.0)
+    with pytest.raises(ConfigError, match="config"):
+        QLearningAgent.from_config(4, 2, {"alpha": 0.5})  # type: ignore[arg-type]

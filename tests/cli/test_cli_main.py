@@ -65,9 +65,9 @@ def test_options_reach_the_config(tmp_path: Path) -> None:
 def test_quick_flags_and_overrides(tmp_path: Path) -> None:
     parser = build_parser()
     args = parser.parse_args(["reproduce", "table9", "--out", "x", "--quick", "--trials", "7"])
-    from sgeval.cli.main import _config
+    from sgeval.cli.main import experiment_config_from_args
 
-    cfg = _config("table9", args)
+    cfg = experiment_config_from_args("table9", args)
     assert (cfg.trials, cfg.seeds, cfg.switch_after) == (7, 2, 50)  # quick, with an override
 
 

@@ -16,6 +16,7 @@ from gymnasium import spaces
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sgeval.cli.bench import add_bench_parser, bench_config_from_args, run_bench_command
 from sgeval.errors import ConfigError, InputError
 from sgeval.experiments.bench import (
     ALL_METHODS,
@@ -23,11 +24,8 @@ from sgeval.experiments.bench import (
     BenchUnit,
     NoisyTVConfig,
     VibrationGridBenchConfig,
-    add_bench_parser,
-    bench_config_from_args,
     load_benchmark,
     make_bench_units,
-    run_bench_command,
     run_bench_unit,
     run_benchmark,
     summarize_bench,
@@ -437,5 +435,9 @@ def test_cli_runs_and_reports(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     out = capsys.readouterr().out
     assert "total_actions" in out and "summary.json" in out
     bad = ["bench", "noisy-tv", "--out", str(tmp_path / "b"), "--seeds", "1", "--no-progress"]
-    assert run_bench_command(_parse(bad)) == 2
-    assert "seeds must be >= 2" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        _parse(bad)  # the flag's range comes from the config's constraint
+    assert "--seeds: seeds must be >= 2" in capsys.readouterr().err
+    other = [*argv[:-1], "--seeds", "3", "--no-progress"]
+    assert run_bench_command(_parse(other)) == 2  # a folder of another config: one line
+    assert "different configuration" in capsys.readouterr().err

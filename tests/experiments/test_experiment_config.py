@@ -229,3 +229,147 @@ def test_sweep_validation(kwargs: dict[str, Any], field: str) -> None:
 def test_layouts_accept_lists() -> None:
     c = tiny9(layouts=[list(TINY_A), list(TINY_B)])
     assert c.layouts == (TINY_A, TINY_B)
+
+
+# -- the config base (sgeval._config) --------------------------------------------------------
+from sgeval._config import (  # noqa: E402
+    Boolean,
+    ConfigBase,
+    Interval,
+    MappingOf,
+    Options,
+    Satisfies,
+    TupleOf,
+    check_constraints,
+    field_doc,
+)
+
+
+@pytest.mark.parametrize(
+    ("rule", "good", "normalised"),
+    [
+        (Interval(int, 1, None), 3, 3),
+        (Interval(int, 0, 10, closed="neither"), 9, 9),
+        (Interval(float, 0, 1, closed="right"), 1, 1.0),
+        (Interval(float, 0, None), 0, 0.0),
+        (Interval(float, None, None), -1e300, -1e300),
+        (Interval(float, 2, None, closed="neither"), 2.5, 2.5),
+        (Options(("a", "b")), "b", "b"),
+        (Boolean(), False, False),
+        (TupleOf(("x", "y", "z")), ["z", "x"], ("z", "x")),
+        (MappingOf(("s", "m"), Interval(float, 0, None)), {"m": 1, "s": 2}, {"m": 1.0, "s": 2.0}),
+    ],
+)
+def test_constraints_accept_known_values(rule: Any, good: Any, normalised: Any) -> None:
+    from sgeval._config import FrozenMap
+
+    out = rule.check("field", good)
+    assert out == normalised
+    expected = FrozenMap if isinstance(normalised, dict) else type(normalised)
+    assert type(out) is expected  # floats as float, sequences as tuples, mappings frozen
+
+
+@pytest.mark.parametrize(
+    ("rule", "bad", "text"),
+    [
+        (Interval(int, 1, None), 0, "field must be >= 1, got 0"),
+        (Interval(int, 1, None), 1.0, "field must be an integer, got 1.0"),
+        (Interval(int, 1, None), True, "field must be an integer, got True"),
+        (Interval(int, 0, 10, closed="neither"), 10, "field must be <= 9, got 10"),
+        (Interval(float, 0, 1, closed="right"), 0.0, "field must lie in (0.0, 1.0], got 0.0"),
+        (Interval(float, 0, 1), 1.5, "field must lie in [0.0, 1.0], got 1.5"),
+        (Interval(float, 0, None), -0.1, "field must be >= 0, got -0.1"),
+        (Interval(float, 0, None, closed="neither"), 0, "field must be > 0, got 0"),
+        (Interval(float, 2, None, closed="neither"), 2, "field must be > 2, got 2"),
+        (Interval(float, None, 5), 6.0, "field must be <= 5, got 6.0"),
+        (Interval(float, None, None), float("nan"), "field must be finite, got nan"),
+        (Interval(float, None, None), "1", "field must be a real number, got '1'"),
+        (Options(("a", "b")), "c", "field must be one of ('a', 'b'), got 'c'"),
+        (Options(("a", "b")), 1, "field must be one of ('a', 'b'), got 1"),
+        (Boolean(), 1, "field must be a bool, got 1"),
+        (TupleOf(("x", "y")), "x", "field must be a sequence of names from ('x', 'y'), got 'x'"),
+        (TupleOf(("x", "y")), (), "field must name at least one of ('x', 'y')"),
+        (TupleOf(("x", "y")), ("x", "w"), "field must be one of ('x', 'y'), got 'w'"),
+        (TupleOf(("x", "y")), ("x", "x"), "field must not repeat a name, got ('x', 'x')"),
+        (MappingOf(("s",), Interval(float, 0, None)), [1], "field must be a mapping"),
+        (MappingOf(("s",), Interval(float, 0, None)), {"q": 1.0}, "field key must be one of"),
+        (MappingOf(("s",), Interval(float, 0, None)), {"s": -1}, "field['s'] must be >= 0"),
+    ],
+)
+def test_constraints_refuse_naming_the_field_and_value(rule: Any, bad: Any, text: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        rule.check("field", bad)
+    assert str(err.value).startswith(text)
+
+
+def test_check_constraints_picks_the_message_of_the_rule_that_claims_the_value() -> None:
+    gamma = [Options(("scale",)), Interval(float, 0, None, closed="neither")]
+    assert check_constraints("svr_gamma", "scale", gamma) == "scale"
+    assert check_constraints("svr_gamma", 2, gamma) == 2.0
+    with pytest.raises(ConfigError, match=r"svr_gamma must be > 0, got -1"):
+        check_constraints("svr_gamma", -1, gamma)  # a number: the interval's message
+    with pytest.raises(ConfigError, match=r"svr_gamma must be one of \('scale',\), got 'x'"):
+        check_constraints("svr_gamma", "x", gamma)  # a string: the options' message
+    optional = [Interval(float, 0, 1), None]
+    assert check_constraints("eps", None, optional) is None
+    with pytest.raises(ConfigError, match=r"eps must be a real number in \[0, 1\] or None, got"):
+        check_constraints("eps", [0.5], optional)
+    odd = Satisfies(lambda n, v: v if v % 2 else (_ for _ in ()).throw(ConfigError(n)), "odd")
+    assert check_constraints("n", 3, [odd]) == 3
+
+
+def _config_classes() -> list[type[ConfigBase]]:
+    from sgeval.agents import QLearningConfig
+    from sgeval.experiments.bench import NoisyTVConfig, VibrationGridBenchConfig
+    from sgeval.experiments.bench_minigrid import MiniGridBenchConfig
+
+    return [
+        QLearningConfig,
+        Table5Config,
+        Table9Config,
+        SweepConfig,
+        NoisyTVConfig,
+        VibrationGridBenchConfig,
+        MiniGridBenchConfig,
+    ]
+
+
+@pytest.mark.parametrize("cls", _config_classes(), ids=lambda c: c.__name__)
+def test_every_field_has_a_doc_and_a_constraint(cls: type[ConfigBase]) -> None:
+    import dataclasses
+
+    constraints = cls.parameter_constraints()
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        assert len(field_doc(f)) > 10, f"{cls.__name__}.{f.name} has no documentation"
+        assert f.name in constraints, f"{cls.__name__}.{f.name} has no constraint"
+    assert set(constraints) == {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    assert cls.field_docs()[dataclasses.fields(cls)[0].name]  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("cls", _config_classes(), ids=lambda c: c.__name__)
+def test_every_config_round_trips_and_refuses_unknown_keys(cls: type[ConfigBase]) -> None:
+    cfg = cls()
+    data = json.loads(json.dumps(cfg.to_dict()))
+    assert cls.from_dict(data) == cfg and cls.from_dict(data).to_dict() == data
+    with pytest.raises(ConfigError, match=r"no field\(s\) \['nope'\]"):
+        cls.from_dict({**data, "nope": 1})
+    with pytest.raises(ConfigError, match="nope"):
+        cfg.replace(nope=1)  # type: ignore[attr-defined]
+
+
+def test_a_run_folders_config_dict_is_unchanged() -> None:
+    """The dict of a config written before the config base (a family-study folder)
+    rebuilds to the same dict and hash, so the folder still resumes."""
+    from pathlib import Path
+
+    from sgeval.experiments.store import config_hash
+
+    root = Path(__file__).resolve().parents[2]
+    path = root / "studies/table9_family/family/A14-per-action/default/config.json"
+    if not path.exists():
+        pytest.skip("the family study's folder is not in this checkout")
+    header = json.loads(path.read_text())
+    cfg = config_from_dict(header["experiment"], header["config"])
+    assert cfg.to_dict() == header["config"]
+    rebuilt = {"experiment": header["experiment"], "config": cfg.to_dict()}
+    assert config_hash(rebuilt) == config_hash(header)

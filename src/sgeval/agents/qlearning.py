@@ -8,13 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import (
-    check_finite_scalar,
-    check_input,
-    check_int,
-    check_interval,
-    check_probability,
-)
+from sgeval._validation import check_input, check_int
+from sgeval.agents.config import QLearningConfig
 from sgeval.errors import ConfigError, InputError, describe
 
 __all__ = ["MAX_TABLE_ENTRIES", "QLearningAgent"]
@@ -46,10 +41,9 @@ class QLearningAgent:
     Args:
         n_states: number of states, >= 1.
         n_actions: number of actions, >= 1.
-        alpha: learning rate, in (0, 1] (Table 7: 0.3).
-        gamma: discount factor, in [0, 1] (Table 7: 0.9).
-        epsilon: exploration probability, in [0, 1] (Table 7: 0.01).
-        q_init: initial value of every Q entry (finite).
+        alpha, gamma, epsilon, q_init: the settings of
+            :class:`~sgeval.agents.QLearningConfig`, which gives their defaults and
+            checks (:meth:`from_config` takes a config instead).
         seed: seed of the agent's own random generator; ``None`` (with ``rng`` also
             ``None``) draws fresh entropy from the OS.
         rng: a ``numpy.random.Generator`` to use instead of ``seed`` (not both).
@@ -67,19 +61,18 @@ class QLearningAgent:
         n_states: int,
         n_actions: int,
         *,
-        alpha: float = 0.3,
-        gamma: float = 0.9,
-        epsilon: float = 0.01,
-        q_init: float = 0.0,
+        alpha: float = QLearningConfig.alpha,
+        gamma: float = QLearningConfig.gamma,
+        epsilon: float = QLearningConfig.epsilon,
+        q_init: float = QLearningConfig.q_init,
         seed: int | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         self.n_states = check_int("n_states", n_states, minimum=1)
         self.n_actions = check_int("n_actions", n_actions, minimum=1)
-        self.alpha = check_interval("alpha", alpha, 0.0, 1.0, low_open=True)
-        self.gamma = check_probability("gamma", gamma)
-        self.epsilon = check_probability("epsilon", epsilon)
-        self.q_init = check_finite_scalar("q_init", q_init)
+        cfg = QLearningConfig(alpha=alpha, gamma=gamma, epsilon=epsilon, q_init=q_init)
+        self.alpha, self.gamma, self.epsilon = cfg.alpha, cfg.gamma, cfg.epsilon
+        self.q_init = cfg.q_init
         if seed is not None and rng is not None:
             raise ConfigError(f"pass seed or rng, not both; got seed={seed!r} and an rng")
         if seed is not None:
@@ -94,6 +87,39 @@ class QLearningAgent:
                 f"most 800 MB), got n_states={self.n_states!r} and n_actions={self.n_actions!r}"
             )
         self.q: NDArray[np.float64] = np.full((self.n_states, self.n_actions), self.q_init)
+
+    @classmethod
+    def from_config(
+        cls,
+        n_states: int,
+        n_actions: int,
+        config: QLearningConfig,
+        *,
+        seed: int | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> QLearningAgent:
+        """An agent with the settings of ``config`` (any config deriving from
+        :class:`~sgeval.agents.QLearningConfig`)."""
+        if not isinstance(config, QLearningConfig):
+            raise ConfigError(f"config must be a QLearningConfig, got {describe(config)}")
+        q = config.qlearning
+        return cls(
+            n_states,
+            n_actions,
+            alpha=q.alpha,
+            gamma=q.gamma,
+            epsilon=q.epsilon,
+            q_init=q.q_init,
+            seed=seed,
+            rng=rng,
+        )
+
+    @property
+    def config(self) -> QLearningConfig:
+        """The agent's settings."""
+        return QLearningConfig(
+            alpha=self.alpha, gamma=self.gamma, epsilon=self.epsilon, q_init=self.q_init
+        )
 
     # -- validation of per-call indices (cheap: called once per action) --------
     def _state(self, name: str, s: Any) -> int:

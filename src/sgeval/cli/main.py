@@ -2,17 +2,20 @@
 
 ::
 
-    sgeval reproduce table5 --out DIR [--quick] [--reading NAME] ...
-    sgeval reproduce table9 --out DIR [--seeds 5] [--methods ...] [--trials 800] [--jobs N]
-                            [--quick] [--engine exact|fast|sklearn] [--backend local|ray]
-                            [--address ADDR] [--reading NAME] ...
+    sgeval reproduce table5|table9 --out DIR [--quick] [--reading PRESET|ID=NAME ...]
+                            [--jobs N|auto] [--backend local|ray] [--address ADDR]
+                            [one flag per config field: --seed, --seeds, --methods, ...]
     sgeval reproduce quick  --out DIR      (both quick variants: what ``make reproduce`` runs)
     sgeval sweep --out DIR --experiment table5|table9 --grid A7=ar-1,ar-3,time
                  --grid A1=multiplicative,additive [--methods ...] [--seeds N] [--jobs N]
+    sgeval bench noisy-tv|vibration-grid|minigrid --out DIR ...   (sgeval.cli.bench)
     sgeval readings                        (list the ambiguity register and the presets)
     sgeval audit table5 [--json]           (is Table 5 consistent with any error distribution?)
-    sgeval report DIR                      (redraw the plots and report.md of a run folder)
+    sgeval report DIR                      (redraw the plots and report of a run folder)
 
+The config flags are generated from the config dataclasses (:mod:`sgeval.cli.options`):
+``--kebab-name`` per field, its help the field's documentation, unset meaning the
+config's default. ``--jobs`` defaults to auto (:func:`sgeval.cli.options.auto_jobs`).
 Every run folder resumes: the same command on the same ``--out`` skips finished units.
 Bad option values end with an argparse message naming the option (exit status 2);
 every expected failure (a configuration error, a bad run folder, a file that cannot be
@@ -23,18 +26,29 @@ traceback); Ctrl-C stops the workers and exits with status 130 and the resume hi
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from sgeval.cli.argtypes import nonnegative_int, number, positive_int
+from sgeval.cli.argtypes import nonnegative_int, positive_int
+from sgeval.cli.options import (
+    add_config_options,
+    add_run_flags,
+    config_changes,
+    resolve_jobs,
+    usable_cores,
+)
 from sgeval.errors import ConfigError, SGEvalError
-from sgeval.evaluators import METHODS
 
-__all__ = ["build_parser", "main", "usable_cores"]
+__all__ = [
+    "build_parser",
+    "experiment_config_from_args",
+    "main",
+    "sweep_config_from_args",
+    "usable_cores",
+]
 
 
 def _grid_item(text: str) -> tuple[str, tuple[str, ...]]:
@@ -47,81 +61,61 @@ def _grid_item(text: str) -> tuple[str, tuple[str, ...]]:
     return rid.strip(), names
 
 
-def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None) -> None:
-    """Options shared by the reproduce and sweep commands (``experiment`` None: both)."""
-    from sgeval.experiments import READINGS
-    from sgeval.experiments.config import ENGINES
-    from sgeval.predictors import PREDICTORS
+def _reading_token(text: str) -> dict[str, str]:
+    """A preset name (``sgeval readings``) or one ``ID=NAME`` reading."""
+    from sgeval.experiments import resolve_preset
+    from sgeval.experiments.readings import canonical_reading
 
-    p.add_argument("--out", required=True, type=Path, help="run folder (resumed if it exists)")
+    rid, sep, name = text.partition("=")
+    try:
+        if not sep:
+            return dict(resolve_preset(text))
+        return {rid.strip(): canonical_reading(rid.strip(), name.strip())}
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None, quick: bool) -> None:
+    """Options of the reproduce and sweep commands (``experiment`` None: both tables)."""
+    from sgeval.experiments import Table5Config, Table9Config
+
+    add_run_flags(p, quick="the quick variant (a few minutes on 2 cores)" if quick else None)
     p.add_argument(
-        "--quick", action="store_true", help="the quick variant (a few minutes on 2 cores)"
-    )
-    p.add_argument(
-        "--methods", nargs="+", choices=METHODS, help="methods to run (default: all three)"
-    )
-    p.add_argument(
-        "--seeds", type=positive_int, help="number of seeds (Table 9 default 5, Table 5 default 1)"
-    )
-    p.add_argument("--seed", type=nonnegative_int, help="first seed (default 0)")
-    p.add_argument(
-        "--reading", choices=tuple(READINGS), default="literal", help="named reading preset"
-    )
-    p.add_argument(
-        "--predictor", choices=tuple(PREDICTORS), help="predictor of Eq. 6 (default svr)"
-    )
-    p.add_argument("--engine", choices=ENGINES, help="SVR engine (default exact)")
-    p.add_argument(
-        "--jobs",
-        type=positive_int,
-        default=None,
-        help="parallel worker processes (default: every usable core; 1 runs in this process)",
+        "--reading",
+        type=_reading_token,
+        nargs="+",
+        metavar="PRESET|ID=NAME",
+        help="register readings: a named preset (default literal) or ID=NAME items, "
+        "applied in order (see `sgeval readings`)",
     )
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="where units run")
     p.add_argument("--address", help="Ray cluster address (with --backend ray)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
-    p.add_argument(
-        "--allow-code-change",
-        action="store_true",
-        help="resume a folder last run with another commit or other uncommitted changes "
-        "(recorded in config.json)",
-    )
+    added: set[str] = set()
     if experiment in (None, "table9"):
-        g = p.add_argument_group("Table 9 options")
-        g.add_argument(
-            "--trials", type=positive_int, help="trials per run (default 800; quick 100)"
+        g = p.add_argument_group(
+            "Table 9 settings (Table9Config)"
+            if experiment
+            else "settings (Table9Config; the shared ones also set Table5Config)"
         )
-        g.add_argument(
-            "--switch-after",
-            type=nonnegative_int,
-            help="trials on layout a (default 400; quick 50); 0 never switches",
+        add_config_options(
+            g,
+            Table9Config,
+            added=added,
+            overrides={
+                "switch_after": {
+                    "type": nonnegative_int,
+                    "help": "trials on each layout before the next one (default 400; quick "
+                    "50); 0 never switches",
+                }
+            },
         )
         g.add_argument("--no-switch", action="store_true", help="stay on layout a for every trial")
         g.add_argument(
-            "--max-steps",
-            type=positive_int,
-            help="actions per trial before truncation (default 100)",
-        )
-        g.add_argument("--sge-weight", type=number, help="A12: r = r_task + weight * R (default 1)")
-        g.add_argument("--record-actions", action="store_true", help="also write actions.csv.gz")
-        g.add_argument(
-            "--layout-seed",
-            type=nonnegative_int,
-            help="run on the generated layout pair generate_dynamic_pair(K) (layout seed-K)",
-        )
-        g.add_argument(
-            "--epsilon-after-switch",
-            type=number,
-            help="counterfactual: exploration probability from the first trial on layout b",
-        )
-        g.add_argument(
-            "--reset-changed-q",
-            action="store_true",
-            help="counterfactual: at the switch, reset the Q of the moves into changed cells",
-        )
-        g.add_argument(
             "--moving-average", type=positive_int, default=10, help="Fig. 12 window in trials"
         )
+    title = "Table 5 settings (Table5Config)" if experiment else "Table 5 only (Table5Config)"
+    if experiment in (None, "table5"):
+        add_config_options(p.add_argument_group(title), Table5Config, added=added)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -144,29 +138,39 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="reproduce Table 5, Table 9, or both quickly")
     rsub = rep.add_subparsers(dest="target", required=True)
     _add_run_options(
-        rsub.add_parser("table5", help="the 1D corridor (Table 5, Figs. 9-10)"), experiment="table5"
+        rsub.add_parser("table5", help="the 1D corridor (Table 5, Figs. 9-10)"),
+        experiment="table5",
+        quick=True,
     )
     _add_run_options(
         rsub.add_parser("table9", help="the 2D dynamic grid (Table 9, Fig. 12)"),
         experiment="table9",
+        quick=True,
     )
     _add_run_options(
-        rsub.add_parser("quick", help="both quick variants (make reproduce)"), experiment=None
+        rsub.add_parser("quick", help="both quick variants (make reproduce)"),
+        experiment=None,
+        quick=False,
     )
 
     sw = sub.add_parser("sweep", help="a grid of register readings x methods x seeds")
-    sw.add_argument("--experiment", choices=("table5", "table9"), required=True)
-    sw.add_argument(
-        "--grid",
-        type=_grid_item,
-        action="append",
-        default=[],
-        metavar="ID=R1,R2",
-        help="register id and readings to sweep (repeatable; see `sgeval readings`)",
-    )
-    _add_run_options(sw, experiment=None)
+    from sgeval.experiments import SweepConfig
 
-    from sgeval.experiments.bench import add_bench_parser
+    add_config_options(
+        sw,
+        SweepConfig,
+        overrides={
+            "experiment": {"required": True},
+            "grid": {
+                "type": _grid_item,
+                "action": "append",
+                "metavar": "ID=R1,R2",
+            },
+        },
+    )
+    _add_run_options(sw, experiment=None, quick=True)
+
+    from sgeval.cli.bench import add_bench_parser
 
     add_bench_parser(sub)
     sub.add_parser("readings", help="list the ambiguity register's named readings and presets")
@@ -176,7 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
         "table5", help="is Table 5 consistent with any error distribution? (LP, HiGHS)"
     )
     t5.add_argument("--json", action="store_true", help="print a JSON list instead of tables")
-    rp = sub.add_parser("report", help="redraw the plots and report.md of a finished run folder")
+    rp = sub.add_parser(
+        "report",
+        help="redraw the plots and report.md of a finished run or benchmark folder",
+    )
     rp.add_argument("folder", type=Path)
     rp.add_argument(
         "--moving-average", type=positive_int, default=10, help="Fig. 12 window in trials"
@@ -184,55 +191,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _config(experiment: str, args: argparse.Namespace) -> Any:
-    from sgeval.experiments import Table5Config, Table9Config, resolve_preset, with_readings
+def experiment_config_from_args(experiment: str, args: argparse.Namespace) -> Any:
+    """The Table 5 or Table 9 config the command line describes: the quick variant
+    first when ``--quick`` (or ``reproduce quick``), then every flag given, then the
+    ``--reading`` items."""
+    from sgeval.experiments import Table5Config, Table9Config, with_readings
 
-    cls = Table5Config if experiment == "table5" else Table9Config
-    cfg = cls.quick() if args.quick else cls()
-    changes: dict[str, Any] = {}
-    if args.methods:
-        changes["methods"] = tuple(args.methods)
-    if args.seeds is not None:
-        changes["seeds"] = args.seeds
-    if args.seed is not None:
-        changes["seed" if experiment == "table5" else "seed0"] = args.seed
-    if args.predictor is not None:
-        changes["predictor"] = args.predictor
-    if args.engine is not None:
-        changes["engine"] = args.engine
-    if experiment == "table9":
-        for opt in ("trials", "switch_after", "max_steps", "sge_weight"):
-            if getattr(args, opt, None) is not None:
-                changes[opt] = getattr(args, opt)
-        if getattr(args, "no_switch", False) or changes.get("switch_after") == 0:
-            # never switch: one layout for every trial (switch_after >= trials)
-            changes["switch_after"] = changes.get("trials") or getattr(cfg, "trials", 1)
-        if getattr(args, "record_actions", False):
-            changes["record_actions"] = True
-        if getattr(args, "layout_seed", None) is not None:
-            changes.update(layout=f"seed-{args.layout_seed}", layouts=None)
-        if getattr(args, "epsilon_after_switch", None) is not None:
-            changes["epsilon_after_switch"] = args.epsilon_after_switch
-        if getattr(args, "reset_changed_q", False):
-            changes["reset_changed_q"] = True
-    return with_readings(cfg.replace(**changes), resolve_preset(args.reading))
-
-
-def usable_cores() -> int:
-    """CPU cores this process may run on (the default of ``--jobs``)."""
-    try:
-        return max(len(os.sched_getaffinity(0)), 1)
-    except AttributeError:  # pragma: no cover - not on Linux
-        return max(os.cpu_count() or 1, 1)
+    cls: Any = Table5Config if experiment == "table5" else Table9Config
+    quick = args.target == "quick" if args.command == "reproduce" else False
+    quick = quick or bool(getattr(args, "quick", False))
+    changes = config_changes(cls, args)
+    if experiment == "table9" and (args.no_switch or changes.get("switch_after") == 0):
+        # never switch: one layout for every trial (switch_after >= trials)
+        trials = changes.get("trials") or (cls.quick() if quick else cls()).trials
+        changes["switch_after"] = trials
+    cfg = cls.quick(**changes) if quick else cls(**changes)
+    readings: dict[str, str] = {}
+    for item in args.reading or ():
+        readings.update(item)
+    return with_readings(cfg, readings)
 
 
 def _run(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
     from sgeval.experiments import run_experiment
+    from sgeval.experiments.units import make_units
 
     return run_experiment(
         cfg,
         out,
-        jobs=args.jobs if args.jobs is not None else usable_cores(),
+        jobs=resolve_jobs(args.jobs, len(make_units(cfg))),
         backend=args.backend,
         address=args.address,
         progress=not args.no_progress,
@@ -294,10 +281,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     from sgeval.experiments.report import write_report
 
     targets = ["table5", "table9"] if args.target == "quick" else [args.target]
-    if args.target == "quick":
-        args.quick = True
     for target in targets:
-        cfg = _config(target, args)
+        cfg = experiment_config_from_args(target, args)
         _check_switch(cfg, args)
         out = args.out / target if args.target == "quick" else args.out
         result = _run(cfg, out, args)
@@ -314,13 +299,21 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _sweep(args: argparse.Namespace) -> int:
+def sweep_config_from_args(args: argparse.Namespace) -> Any:
+    """The sweep config of an ``sgeval sweep`` command line."""
     from sgeval.experiments import SweepConfig
+
+    base = experiment_config_from_args(args.experiment, args)
+    _check_switch(base, args)
+    return SweepConfig(
+        **{**config_changes(SweepConfig, args), "base": base, "grid": tuple(args.grid or ())}
+    )
+
+
+def _sweep(args: argparse.Namespace) -> int:
     from sgeval.experiments.report import write_report
 
-    base = _config(args.experiment, args)
-    _check_switch(base, args)
-    cfg = SweepConfig(experiment=args.experiment, base=base, grid=tuple(args.grid))
+    cfg = sweep_config_from_args(args)
     result = _run(cfg, args.out, args)
     files = {**result.files, **write_report(result)}
     _print_result(result, files, args)
@@ -330,11 +323,41 @@ def _sweep(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from sgeval.experiments import load_experiment
     from sgeval.experiments.report import write_report
+    from sgeval.experiments.store import read_config_json
 
-    result = load_experiment(args.folder)
-    files = write_report(result, moving_average_window=args.moving_average)
+    kind = read_config_json(args.folder)["experiment"]
+    if kind in ("noisy_tv", "vibration_grid"):
+        from sgeval.experiments.bench import load_benchmark
+        from sgeval.experiments.bench_report import write_bench_report
+
+        files = write_bench_report(load_benchmark(args.folder))
+    elif kind == "minigrid":
+        return _report_minigrid(args.folder)
+    else:
+        files = write_report(
+            load_experiment(args.folder), moving_average_window=args.moving_average
+        )
     for name in sorted(files):
         print(f"{name}: {files[name]}")
+    return 0
+
+
+def _report_minigrid(folder: Path) -> int:
+    """A MiniGrid folder has no plots: print its summary (checked as a resume checks it)."""
+    import json
+
+    from sgeval.cli.bench import print_minigrid_summary
+
+    try:
+        summary = json.loads((folder / "summary.json").read_text())["minigrid"]
+    except FileNotFoundError:
+        raise ConfigError(
+            f"folder {str(folder)!r} has no summary.json: the MiniGrid run is unfinished; "
+            "run its command again to finish it"
+        ) from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"folder {str(folder)!r} has an unreadable summary.json ({exc})") from exc
+    print_minigrid_summary(summary)
     return 0
 
 
@@ -361,7 +384,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return run_audit_command(json_output=args.json)
         if args.command == "bench":
-            from sgeval.experiments.bench import run_bench_command
+            from sgeval.cli.bench import run_bench_command
 
             return run_bench_command(args)
         from sgeval.experiments import describe_register

@@ -30,16 +30,14 @@ Run folder (the reproduction runner's conventions, :mod:`sgeval.experiments.runn
 Results do not depend on ``jobs``: every unit is a pure function of (config, method,
 seed), and the summary is assembled in the canonical unit order.
 
-Command line: :func:`add_bench_parser` and :func:`run_bench_command` (``sgeval bench
-noisy-tv ...`` and ``sgeval bench vibration-grid ...``).
+Command line: ``sgeval bench noisy-tv ...`` and ``sgeval bench vibration-grid ...``
+(:mod:`sgeval.cli.bench`).
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
 import os
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -49,18 +47,12 @@ from typing import Any, ClassVar
 import numpy as np
 from tqdm.auto import tqdm
 
-from sgeval._validation import (
-    check_choice,
-    check_finite_scalar,
-    check_int,
-    check_interval,
-    check_probability,
-)
-from sgeval.cli.argtypes import nonnegative_int, number, positive_int
+from sgeval._config import Boolean, Constraints, Interval, MappingOf, Options, TupleOf, setting
+from sgeval._validation import check_choice, check_int
+from sgeval.agents import QLearningConfig
 from sgeval.errors import ConfigError, describe
 from sgeval.experiments.bench_loop import ALL_METHODS, UnitParams, run_unit, unit_seeds
 from sgeval.experiments.bench_stats import summarize_metrics
-from sgeval.experiments.config import FrozenMap, _check_bool, _ConfigBase, _set
 from sgeval.experiments.runner import (
     built_from,
     concat_tables,
@@ -79,6 +71,7 @@ from sgeval.experiments.store import (
     run_folder,
 )
 from sgeval.experiments.units import UnitResult
+from sgeval.predictors import ENGINES as PREDICTOR_ENGINES
 
 __all__ = [
     "ALL_METHODS",
@@ -88,17 +81,16 @@ __all__ = [
     "BenchUnit",
     "NoisyTVConfig",
     "VibrationGridBenchConfig",
-    "add_bench_parser",
     "load_benchmark",
     "make_bench_units",
-    "run_bench_command",
     "run_bench_unit",
     "run_benchmark",
     "summarize_bench",
 ]
 
-#: SVR engines the SGE methods may use.
-ENGINES = ("exact", "fast")
+#: SVR engines the SGE methods may use (the compiled ones of
+#: :data:`sgeval.predictors.ENGINES`: the sklearn engine is for checks, too slow here).
+ENGINES = tuple(e for e in PREDICTOR_ENGINES if e != "sklearn")
 
 #: Metrics of each benchmark, in table order.
 METRICS: dict[str, tuple[str, ...]] = {
@@ -131,86 +123,68 @@ METRIC_TEXT: dict[str, str] = {
 
 
 # -- configs -----------------------------------------------------------------------------
-def _check_methods(value: Any) -> tuple[str, ...]:
-    if isinstance(value, str) or not isinstance(value, Sequence):
-        raise ConfigError(f"methods must be a sequence of method names, got {describe(value)}")
-    methods = tuple(value)
-    if not methods:
-        raise ConfigError("methods must name at least one method, got an empty sequence")
-    for m in methods:
-        check_choice("methods", m, ALL_METHODS)
-    if len(set(methods)) != len(methods):
-        raise ConfigError(f"methods must not repeat a method, got {methods!r}")
-    return methods
-
-
 @dataclass(frozen=True)
-class _BenchConfig(_ConfigBase):
-    """Fields shared by both benchmarks (not used on its own)."""
+class _BenchConfig(QLearningConfig):
+    """Fields shared by both benchmarks (not used on its own); the Q-learning settings
+    are those of :class:`~sgeval.agents.QLearningConfig`."""
 
     benchmark: ClassVar[str] = ""
 
-    methods: tuple[str, ...] = ALL_METHODS
-    """Methods to run, any of ``none count icm rnd sge-previous sge-prototype
-    sge-proposed`` (``none``: Q-learning on the task reward alone)."""
-    seed0: int = 0
-    """First seed (>= 0); the seeds are ``seed0, ..., seed0 + seeds - 1``."""
-    seeds: int = 10
-    """Number of seeds, >= 2 (a confidence interval needs two)."""
-    max_steps: int = 100
-    """Actions per episode before truncation (the paper: 100), >= 1."""
-    weight: float = 1.0
-    """Weight of the intrinsic reward shared by every method: ``r = r_task + weight *
-    r_intrinsic``. 1 is the paper's reading of SGE (A12: ``r_task + R``); it is not tuned
-    per method."""
-    weight_overrides: Mapping[str, float] = field(default_factory=dict)
-    """Per-method weights replacing ``weight`` (method -> finite float); empty by default.
-    ``none`` cannot be given one (it has no intrinsic reward)."""
-    alpha: float = 0.3
-    """Q-learning rate, in (0, 1] (Table 7: 0.3)."""
-    gamma: float = 0.9
-    """Q-learning discount, in [0, 1] (Table 7: 0.9)."""
-    epsilon: float = 0.01
-    """Epsilon-greedy exploration probability, in [0, 1] (Table 7: 0.01)."""
-    q_init: float = 0.0
-    """Initial Q value of every state-action pair (finite; not stated in the paper, 0)."""
-    engine: str = "exact"
-    """SVR engine of the SGE predictor: ``"exact"`` (matches scikit-learn) or ``"fast"``
-    (warm-started solver; same stopping rule)."""
-    update_every: int = 1
-    """Actions between two ``update`` calls of every intrinsic module (ICM and RND train
-    on the transitions gathered since the last update; counts are incremented), >= 1.
-    One setting for all methods; 1 = online, every action."""
-    normalize_prediction_error: bool = True
-    """Divide ICM's and RND's raw rewards by the running std of their raw rewards, so
-    their bonus is of order one like SGE's ``R`` in [-1, 1] and the count bonus in (0, 1]
-    (RND's paper normalises; for ICM it puts the same weight on a comparable scale)."""
+    _parameter_constraints: ClassVar[Constraints] = {
+        "methods": [TupleOf(ALL_METHODS)],
+        "seed0": [Interval(int, 0, None)],
+        "seeds": [Interval(int, 2, None)],
+        "max_steps": [Interval(int, 1, None)],
+        "weight": [Interval(float, None, None)],
+        "weight_overrides": [MappingOf(ALL_METHODS[1:], Interval(float, None, None))],
+        "engine": [Options(ENGINES)],
+        "update_every": [Interval(int, 1, None)],
+        "normalize_prediction_error": [Boolean()],
+    }
 
-    def __post_init__(self) -> None:
-        _set(self, "methods", _check_methods(self.methods))
-        check_int("seed0", self.seed0, minimum=0)
-        check_int("seeds", self.seeds, minimum=2)
-        check_int("max_steps", self.max_steps, minimum=1)
-        _set(self, "weight", check_finite_scalar("weight", self.weight))
-        if not isinstance(self.weight_overrides, Mapping):
-            raise ConfigError(
-                f"weight_overrides must be a mapping method -> weight, got "
-                f"{describe(self.weight_overrides)}"
-            )
-        overrides: dict[str, float] = {}
-        for key in sorted(self.weight_overrides):
-            check_choice("weight_overrides key", key, ALL_METHODS[1:])
-            overrides[key] = check_finite_scalar(
-                f"weight_overrides[{key!r}]", self.weight_overrides[key]
-            )
-        _set(self, "weight_overrides", FrozenMap(overrides))
-        _set(self, "alpha", check_interval("alpha", self.alpha, 0.0, 1.0, low_open=True))
-        _set(self, "gamma", check_probability("gamma", self.gamma))
-        _set(self, "epsilon", check_probability("epsilon", self.epsilon))
-        _set(self, "q_init", check_finite_scalar("q_init", self.q_init))
-        check_choice("engine", self.engine, ENGINES)
-        check_int("update_every", self.update_every, minimum=1)
-        _check_bool("normalize_prediction_error", self.normalize_prediction_error)
+    methods: tuple[str, ...] = setting(
+        ALL_METHODS,
+        "Methods to run, any of ``none count icm rnd sge-previous sge-prototype "
+        "sge-proposed`` (``none``: Q-learning on the task reward alone).",
+    )
+    seed0: int = setting(
+        0,
+        "First seed (>= 0); the seeds are ``seed0, ..., seed0 + seeds - 1``.",
+        flag="seed",
+        aliases=("seed0",),
+    )
+    seeds: int = setting(10, "Number of seeds, >= 2 (a confidence interval needs two).")
+    max_steps: int = setting(100, "Actions per episode before truncation (the paper: 100), >= 1.")
+    weight: float = setting(
+        1.0,
+        "Weight of the intrinsic reward shared by every method: ``r = r_task + weight * "
+        "r_intrinsic``. 1 is the paper's reading of SGE (A12: ``r_task + R``); it is not "
+        "tuned per method.",
+    )
+    weight_overrides: Mapping[str, float] = setting(
+        doc="Per-method weights replacing ``weight`` (method -> finite float); empty by "
+        "default. ``none`` cannot be given one (it has no intrinsic reward).",
+        factory=dict,
+        flag="weight-override",
+    )
+    engine: str = setting(
+        "exact",
+        "SVR engine of the SGE predictor: ``exact`` (matches scikit-learn) or ``fast`` "
+        "(warm-started solver; same stopping rule).",
+    )
+    update_every: int = setting(
+        1,
+        "Actions between two ``update`` calls of every intrinsic module (ICM and RND train "
+        "on the transitions gathered since the last update; counts are incremented), >= 1. "
+        "One setting for all methods; 1 = online, every action.",
+    )
+    normalize_prediction_error: bool = setting(
+        True,
+        "Divide ICM's and RND's raw rewards by the running std of their raw rewards, so "
+        "their bonus is of order one like SGE's ``R`` in [-1, 1] and the count bonus in "
+        "(0, 1] (RND's paper normalises; for ICM it puts the same weight on a comparable "
+        "scale).",
+    )
 
     @property
     def seed_list(self) -> tuple[int, ...]:
@@ -236,13 +210,10 @@ class _BenchConfig(_ConfigBase):
             seed=seed,
             episodes=self.episodes_per_unit,
             weight=self.weight_for(method),
-            alpha=self.alpha,
-            gamma=self.gamma,
-            epsilon=self.epsilon,
+            qlearning=self.qlearning,
             engine=self.engine,
             update_every=self.update_every,
             normalize_prediction_error=self.normalize_prediction_error,
-            q_init=self.q_init,
         )
 
 
@@ -257,14 +228,10 @@ class NoisyTVConfig(_BenchConfig):
 
     benchmark: ClassVar[str] = "noisy_tv"
 
-    seeds: int = 10
-    """Number of seeds, >= 2 (default 10)."""
-    episodes: int = 100
-    """Episodes per unit, >= 1."""
+    _parameter_constraints: ClassVar[Constraints] = {"episodes": [Interval(int, 1, None)]}
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_int("episodes", self.episodes, minimum=1)
+    seeds: int = setting(10, "Number of seeds, >= 2 (default 10).")
+    episodes: int = setting(100, "Episodes per unit, >= 1.")
 
     @property
     def episodes_per_unit(self) -> int:
@@ -273,8 +240,7 @@ class NoisyTVConfig(_BenchConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> NoisyTVConfig:
-        """The quick variant: 3 seeds, 20 episodes (85 s for all seven methods with
-        ``jobs=2`` on two shared cores); ``changes`` override its fields."""
+        """The quick variant: 3 seeds, 20 episodes; ``changes`` override its fields."""
         base: dict[str, Any] = {"seeds": 3, "episodes": 20}
         base.update(changes)
         return cls(**base)
@@ -288,17 +254,14 @@ class VibrationGridBenchConfig(_BenchConfig):
 
     benchmark: ClassVar[str] = "vibration_grid"
 
-    seeds: int = 5
-    """Number of seeds, >= 2 (default 5, the paper's repetitions)."""
-    trials: int = 800
-    """Trials per unit (the paper: 800), >= 1."""
-    switch_after: int = 400
-    """Trials on layout a before layout b (the paper: 400), >= 1."""
+    _parameter_constraints: ClassVar[Constraints] = {
+        "trials": [Interval(int, 1, None)],
+        "switch_after": [Interval(int, 1, None)],
+    }
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_int("trials", self.trials, minimum=1)
-        check_int("switch_after", self.switch_after, minimum=1)
+    seeds: int = setting(5, "Number of seeds, >= 2 (default 5, the paper's repetitions).")
+    trials: int = setting(800, "Trials per unit (the paper: 800), >= 1.")
+    switch_after: int = setting(400, "Trials on layout a before layout b (the paper: 400), >= 1.")
 
     @property
     def episodes_per_unit(self) -> int:
@@ -307,9 +270,8 @@ class VibrationGridBenchConfig(_BenchConfig):
 
     @classmethod
     def quick(cls, **changes: Any) -> VibrationGridBenchConfig:
-        """The quick variant: 2 seeds, 100 trials, layout b from trial 51 (about 5 min for
-        all seven methods with ``jobs=2`` on two shared cores); ``changes`` override its
-        fields."""
+        """The quick variant: 2 seeds, 100 trials, layout b from trial 51; ``changes``
+        override its fields."""
         base: dict[str, Any] = {"seeds": 2, "trials": 100, "switch_after": 50}
         base.update(changes)
         return cls(**base)
@@ -484,12 +446,13 @@ def _map_units(
 def _check_available(config: BenchConfig) -> None:
     """Fail before any worker starts when a method's dependency is missing."""
     if any(m in ("icm", "rnd") for m in config.methods):
-        from sgeval.rewards._torch import import_torch
-
         try:
-            import_torch()
+            import torch  # noqa: F401 (only whether it imports)
         except ImportError as exc:
-            raise ConfigError(f"methods icm and rnd are not available: {exc}") from exc
+            raise ConfigError(
+                "methods icm and rnd are not available: they need PyTorch; install it with "
+                f"`pip install sgeval[torch]` ({exc})"
+            ) from exc
     if any(m.startswith("sge-") for m in config.methods):
         from sgeval.experiments.bench_loop import make_sge_predictor
 
@@ -541,9 +504,12 @@ def run_benchmark(
             f"config must be a NoisyTVConfig or VibrationGridBenchConfig, got {describe(config)}"
         )
     jobs = check_int("jobs", jobs, minimum=1)
-    _check_bool("progress", progress)
-    _check_bool("report", report)
-    _check_bool("allow_code_change", allow_code_change)
+    for name, flag in (
+        ("progress", progress),
+        ("report", report),
+        ("allow_code_change", allow_code_change),
+    ):
+        Boolean().check(name, flag)
     start = time.perf_counter()
     units = make_bench_units(config)
     _check_available(config)
@@ -619,125 +585,3 @@ def load_benchmark(out_dir: str | os.PathLike[str]) -> BenchResult:
     results = load_checked_units(out, header, units, what="benchmark")
     summary = {**summarize_bench(config, results), "built_from": built_from(units, results)}
     return BenchResult(config, out, tuple(units), results, summary)
-
-
-# -- command line ------------------------------------------------------------------------
-
-
-def _override(text: str) -> tuple[str, float]:
-    method, sep, value = text.partition("=")
-    if not sep or method.strip() not in ALL_METHODS[1:]:
-        raise argparse.ArgumentTypeError(
-            f"must look like METHOD=WEIGHT with METHOD in {ALL_METHODS[1:]}, got {text!r}"
-        )
-    return method.strip(), number(value)
-
-
-def _add_common(p: argparse.ArgumentParser, seeds_default: int) -> None:
-    p.add_argument("--out", required=True, type=Path, help="run folder (resumed if it exists)")
-    p.add_argument("--quick", action="store_true", help="the quick variant (minutes on 2 cores)")
-    p.add_argument("--methods", nargs="+", choices=ALL_METHODS, help="methods (default: all)")
-    p.add_argument(
-        "--seeds", type=positive_int, help=f"number of seeds, >= 2 (default {seeds_default})"
-    )
-    p.add_argument("--seed0", type=nonnegative_int, help="first seed (default 0)")
-    p.add_argument("--max-steps", type=positive_int, help="actions per episode (default 100)")
-    p.add_argument("--weight", type=number, help="intrinsic weight of every method (default 1)")
-    p.add_argument(
-        "--weight-override",
-        type=_override,
-        action="append",
-        default=[],
-        metavar="METHOD=W",
-        help="a per-method weight replacing --weight (repeatable)",
-    )
-    p.add_argument("--engine", choices=ENGINES, help="SVR engine of SGE (default exact)")
-    p.add_argument("--update-every", type=positive_int, help="actions between module updates")
-    p.add_argument("--jobs", type=positive_int, default=1, help="parallel workers (default 1)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
-    p.add_argument(
-        "--allow-code-change",
-        action="store_true",
-        help="resume a folder last run with another commit or other uncommitted changes "
-        "(recorded in config.json)",
-    )
-
-
-def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add ``bench noisy-tv`` and ``bench vibration-grid`` to an argparse subparsers object.
-
-    Returns:
-        The ``bench`` parser (its namespace has ``command == "bench"`` and
-        ``benchmark`` in ``("noisy-tv", "vibration-grid")``).
-    """
-    bench = subparsers.add_parser(
-        "bench", help="the noisy-TV benchmark: SGE against ICM, RND and counts"
-    )
-    bsub = bench.add_subparsers(dest="benchmark", required=True)
-    tv = bsub.add_parser("noisy-tv", help="NoisyTVGrid: is each method drawn to the noisy TV?")
-    _add_common(tv, 10)
-    tv.add_argument("--episodes", type=positive_int, help="episodes per unit (default 100)")
-    vg = bsub.add_parser("vibration-grid", help="the same methods on Table 9's grid")
-    _add_common(vg, 5)
-    vg.add_argument("--trials", type=positive_int, help="trials per unit (default 800)")
-    vg.add_argument("--switch-after", type=positive_int, help="trials on layout a (default 400)")
-    from sgeval.experiments.bench_minigrid import add_minigrid_parser
-
-    add_minigrid_parser(bsub)
-    return bench
-
-
-def bench_config_from_args(args: argparse.Namespace) -> BenchConfig:
-    """The config an ``sgeval bench ...`` command line describes (quick variant first,
-    then every option given)."""
-    kind = "noisy_tv" if args.benchmark == "noisy-tv" else "vibration_grid"
-    cls = BENCH_CONFIGS[kind]
-    changes: dict[str, Any] = {}
-    if args.methods:
-        changes["methods"] = tuple(args.methods)
-    for opt in ("seeds", "seed0", "max_steps", "weight", "engine", "update_every"):
-        if getattr(args, opt, None) is not None:
-            changes[opt] = getattr(args, opt)
-    for opt in ("episodes", "trials", "switch_after"):
-        if getattr(args, opt, None) is not None:
-            changes[opt] = getattr(args, opt)
-    if args.weight_override:
-        changes["weight_overrides"] = dict(args.weight_override)
-    return cls.quick(**changes) if args.quick else cls(**changes)
-
-
-def _format_summary(summary: Mapping[str, Any]) -> str:
-    from sgeval.experiments.bench_report import summary_markdown
-
-    ((kind, table),) = ((k, v) for k, v in summary.items() if k != "built_from")
-    return summary_markdown(kind, table)
-
-
-def run_bench_command(args: argparse.Namespace) -> int:
-    """Run what :func:`add_bench_parser` parsed; returns the exit status (2 on a
-    configuration error, printed as one line)."""
-    if args.benchmark == "minigrid":
-        from sgeval.experiments.bench_minigrid import run_minigrid_command
-
-        return run_minigrid_command(args)
-    try:
-        cfg = bench_config_from_args(args)
-        result = run_benchmark(
-            cfg,
-            args.out,
-            jobs=args.jobs,
-            progress=not args.no_progress,
-            allow_code_change=args.allow_code_change,
-        )
-    except ConfigError as exc:
-        print(f"sgeval: error: {exc}", file=sys.stderr)
-        return 2
-    print(_format_summary(result.summary))
-    print(
-        f"{len(result.units)} units ({result.n_skipped} already finished, {result.n_run} run) "
-        f"in {result.wall_time_s:.1f} s"
-    )
-    print(f"folder: {result.out_dir}")
-    for name in sorted(result.files):
-        print(f"  {name}: {result.files[name]}")
-    return 0

@@ -31,7 +31,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from sgeval.agents import QLearningAgent
+from sgeval.agents import QLearningAgent, QLearningConfig
 from sgeval.errors import ConfigError
 from sgeval.rewards import (
     CountReward,
@@ -105,20 +105,14 @@ class UnitParams:
     """Episodes (trials) to run."""
     weight: float
     """Weight of the intrinsic reward for this method."""
-    alpha: float
-    """Q-learning rate."""
-    gamma: float
-    """Q-learning discount."""
-    epsilon: float
-    """Exploration probability of the epsilon-greedy policy."""
+    qlearning: QLearningConfig
+    """The agent's settings."""
     engine: str
     """SVR engine of the SGE predictor (``"exact"`` or ``"fast"``)."""
     update_every: int
     """Steps between two ``update`` calls of the intrinsic module."""
     normalize_prediction_error: bool
     """Divide ICM's and RND's raw rewards by their running std."""
-    q_init: float = 0.0
-    """Initial value of every Q entry."""
 
 
 def _vector_space(dim: int) -> spaces.Box:
@@ -209,14 +203,8 @@ def run_unit(
     if not isinstance(cell_space, spaces.Discrete):
         raise ConfigError(f"env must observe a Discrete cell index, got {cell_space!r}")
     n_cells = int(cell_space.n)
-    agent = QLearningAgent(
-        n_cells,
-        int(env.action_space.n),
-        alpha=params.alpha,
-        gamma=params.gamma,
-        epsilon=params.epsilon,
-        q_init=params.q_init,
-        seed=seeds.agent,
+    agent = QLearningAgent.from_config(
+        n_cells, int(env.action_space.n), params.qlearning, seed=seeds.agent
     )
     uses_vector = params.method in ("icm", "rnd")
     uses_sensor = params.method.startswith("sge-")

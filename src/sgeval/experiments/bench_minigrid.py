@@ -15,25 +15,23 @@ which the success rate of the last ``window`` episodes reaches ``threshold``; th
 budget ``frames`` when it never does, a censored value). Summaries: mean and 95%
 Student t CI over seeds (:func:`~sgeval.experiments.bench_stats.mean_ci`).
 
-Needs ``pip install sgeval[sb3,minigrid]``. Command line: ``sgeval bench minigrid``.
+Needs ``pip install sgeval[sb3,minigrid]``. Command line: ``sgeval bench minigrid``
+(:mod:`sgeval.cli.bench`).
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
-import json
-import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
-from sgeval._validation import check_int, check_interval, check_positive
-from sgeval.cli.argtypes import positive_int
+from sgeval._config import ConfigBase, Constraints, Interval, Options, TupleOf, setting
+from sgeval._validation import check_int
 from sgeval.errors import ConfigError, describe
 from sgeval.experiments.bench_stats import mean_ci
 from sgeval.experiments.runner import built_from, run_resumable
@@ -47,6 +45,7 @@ from sgeval.experiments.store import (
     run_folder,
 )
 from sgeval.experiments.units import UnitResult
+from sgeval.predictors import PREDICTORS
 
 __all__ = [
     "MINIGRID_ARMS",
@@ -54,12 +53,10 @@ __all__ = [
     "MiniGridBenchConfig",
     "MiniGridUnit",
     "NoisyTVTile",
-    "add_minigrid_parser",
     "episode_metrics",
     "make_minigrid_env",
     "make_minigrid_units",
     "run_minigrid_benchmark",
-    "run_minigrid_command",
     "run_minigrid_unit",
     "summarize_minigrid",
 ]
@@ -118,60 +115,70 @@ class NoisyTVTile(gym.ObservationWrapper[Any, Any, Any]):
 
 
 @dataclass(frozen=True)
-class MiniGridBenchConfig:
-    """One run of the MiniGrid benchmark (the defaults are the pre-registered design).
+class MiniGridBenchConfig(ConfigBase):
+    """One run of the MiniGrid benchmark (the defaults are the pre-registered design)."""
 
-    Attributes:
-        envs: benchmark environments, keys of :data:`MINIGRID_ENVS`.
-        arms: arms, from :data:`MINIGRID_ARMS`.
-        seeds: seeds per (env, arm) (>= 2 for a CI).
-        seed0: first seed; the seeds are ``seed0 .. seed0 + seeds - 1``.
-        frames: environment frames per unit (over all ``n_envs``).
-        n_envs: parallel envs per PPO (a ``DummyVecEnv``).
-        n_steps: PPO rollout length per env.
-        weight: weight of the intrinsic reward (every arm but ``none``).
-        sge_inputs: MotionSensor readings per action (SGE's inputs).
-        sge_noise: MotionSensor noise std.
-        sge_predictor: SGE's predictor name (the paper's is ``"svr"``).
-        threshold: success rate that ``frames_to_threshold`` waits for.
-        window: episodes in the rolling success rate.
-    """
+    _parameter_constraints: ClassVar[Constraints] = {
+        "envs": [TupleOf(tuple(MINIGRID_ENVS))],
+        "arms": [TupleOf(MINIGRID_ARMS)],
+        "seeds": [Interval(int, 1, None)],
+        "seed0": [Interval(int, 0, None)],
+        "frames": [Interval(int, 1, None)],
+        "n_envs": [Interval(int, 1, None)],
+        "n_steps": [Interval(int, 1, None)],
+        "weight": [Interval(float, 0, None, closed="neither")],
+        "sge_inputs": [Interval(int, 1, None)],
+        "sge_noise": [Interval(float, 0, None)],
+        "sge_predictor": [Options(tuple(PREDICTORS))],
+        "threshold": [Interval(float, 0, 1, closed="right")],
+        "window": [Interval(int, 1, None)],
+    }
 
-    envs: tuple[str, ...] = ("doorkey", "doorkey-tv")
-    arms: tuple[str, ...] = MINIGRID_ARMS
-    seeds: int = 5
-    seed0: int = 0
-    frames: int = 60_000
-    n_envs: int = 4
-    n_steps: int = 128
-    weight: float = 0.1
-    sge_inputs: int = 20
-    sge_noise: float = 0.05
-    sge_predictor: str = "svr"
-    threshold: float = 0.8
-    window: int = 20
+    envs: tuple[str, ...] = setting(
+        ("doorkey", "doorkey-tv"), "Benchmark environments, keys of :data:`MINIGRID_ENVS`."
+    )
+    arms: tuple[str, ...] = setting(MINIGRID_ARMS, "Arms, from :data:`MINIGRID_ARMS`.")
+    seeds: int = setting(5, "Seeds per (env, arm), >= 1 (>= 2 for a confidence interval).")
+    seed0: int = setting(
+        0,
+        "First seed (>= 0); the seeds are ``seed0 .. seed0 + seeds - 1``.",
+        flag="seed",
+        aliases=("seed0",),
+    )
+    frames: int = setting(
+        60_000, "Environment frames per unit (over all ``n_envs``), >= ``n_envs * n_steps``."
+    )
+    n_envs: int = setting(4, "Parallel envs per PPO (a ``DummyVecEnv``), >= 1.")
+    n_steps: int = setting(128, "PPO rollout length per env, >= 1.")
+    weight: float = setting(0.1, "Weight of the intrinsic reward (every arm but ``none``), > 0.")
+    sge_inputs: int = setting(20, "MotionSensor readings per action (SGE's inputs), >= 1.")
+    sge_noise: float = setting(0.05, "MotionSensor noise std, >= 0.")
+    sge_predictor: str = setting("svr", "SGE's predictor name (the paper's is ``svr``).")
+    threshold: float = setting(
+        0.8, "Success rate that ``frames_to_threshold`` waits for, in (0, 1]."
+    )
+    window: int = setting(20, "Episodes in the rolling success rate, >= 1.")
 
-    def __post_init__(self) -> None:
-        for name, allowed in (("envs", tuple(MINIGRID_ENVS)), ("arms", MINIGRID_ARMS)):
-            values = getattr(self, name)
-            if not values or any(v not in allowed for v in values):
-                raise ConfigError(f"{name} must be a non-empty subset of {allowed}, got {values!r}")
-        check_int("seeds", self.seeds, minimum=1)
-        check_int("seed0", self.seed0, minimum=0)
-        check_int("n_envs", self.n_envs, minimum=1)
-        check_int("n_steps", self.n_steps, minimum=1)
-        check_int("frames", self.frames, minimum=self.n_envs * self.n_steps)
-        check_positive("weight", self.weight)
-        check_int("sge_inputs", self.sge_inputs, minimum=1)
-        check_positive("sge_noise", self.sge_noise, allow_zero=True)
-        check_interval("threshold", self.threshold, 0.0, 1.0, low_open=True)
-        check_int("window", self.window, minimum=1)
+    def _check_fields(self) -> None:
+        super()._check_fields()
+        if self.frames < self.n_envs * self.n_steps:
+            raise ConfigError(
+                f"frames must be >= n_envs * n_steps = {self.n_envs * self.n_steps} (one "
+                f"rollout), got frames={self.frames!r}"
+            )
 
     @classmethod
     def smoke(cls, **changes: Any) -> MiniGridBenchConfig:
         """A tiny budget to check the pipeline (2 seeds, 1,024 frames): no result."""
-        base = cls(seeds=2, frames=1024, n_envs=2, n_steps=128, sge_predictor="last")
-        return replace(base, **changes)
+        base: dict[str, Any] = {
+            "seeds": 2,
+            "frames": 1024,
+            "n_envs": 2,
+            "n_steps": 128,
+            "sge_predictor": "last",
+        }
+        base.update(changes)
+        return cls(**base)
 
 
 def make_minigrid_env(env_name: str, cfg: MiniGridBenchConfig, seed: int) -> gym.Env[Any, Any]:
@@ -378,7 +385,7 @@ def run_minigrid_benchmark(
     start = time.perf_counter()
     units = make_minigrid_units(cfg)
     out = run_folder(out_dir)
-    header = {"experiment": "minigrid", "config": json.loads(json.dumps(asdict(cfg)))}
+    header = {"experiment": "minigrid", "config": cfg.to_dict()}
     record = {
         "units": [
             {"unit_id": u.unit_id, "env": u.env, "arm": u.method, "seed": u.seed} for u in units
@@ -421,60 +428,3 @@ def run_minigrid_benchmark(
         "n_skipped": n_skipped,
         "wall_time_s": wall,
     }
-
-
-def add_minigrid_parser(bench_subparsers: Any) -> argparse.ArgumentParser:
-    """Add ``bench minigrid`` to the ``bench`` subparsers."""
-    p = bench_subparsers.add_parser(
-        "minigrid", help="MiniGrid DoorKey-5x5 (+ noisy TV): PPO with none/count/icm/rnd/sge"
-    )
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--seeds", type=positive_int, help="seeds per (env, arm) (default 5)")
-    p.add_argument("--seed", type=int, default=None, help="first seed (default 0)")
-    p.add_argument("--frames", type=positive_int, help="frames per unit (default 60000)")
-    p.add_argument("--arms", nargs="+", choices=MINIGRID_ARMS, help="arms (default all)")
-    p.add_argument("--envs", nargs="+", choices=tuple(MINIGRID_ENVS), help="envs (default all)")
-    p.add_argument("--smoke", action="store_true", help="tiny budget: checks the pipeline only")
-    p.add_argument(
-        "--jobs", type=positive_int, default=1, help="parallel workers (default 1: serially)"
-    )
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.add_argument(
-        "--allow-code-change",
-        action="store_true",
-        help="resume a folder last run with another commit or other uncommitted changes "
-        "(recorded in config.json)",
-    )
-    return p
-
-
-def run_minigrid_command(args: argparse.Namespace) -> int:
-    """Run ``sgeval bench minigrid``; prints the summary and the wall time."""
-    changes: dict[str, Any] = {}
-    for opt, key in (("seeds", "seeds"), ("seed", "seed0"), ("frames", "frames")):
-        if getattr(args, opt, None) is not None:
-            changes[key] = getattr(args, opt)
-    for opt in ("arms", "envs"):
-        if getattr(args, opt, None):
-            changes[opt] = tuple(getattr(args, opt))
-    try:
-        cfg = MiniGridBenchConfig.smoke(**changes) if args.smoke else MiniGridBenchConfig(**changes)
-        result = run_minigrid_benchmark(
-            cfg,
-            args.out,
-            jobs=args.jobs,
-            progress=not args.no_progress,
-            allow_code_change=args.allow_code_change,
-        )
-    except ConfigError as exc:
-        print(f"sgeval: error: {exc}", file=sys.stderr)
-        return 2
-    for env_name, arms in result["summary"].items():
-        for arm, metrics in arms.items():
-            cells = ", ".join(f"{k} {v['mean']:.3g}" for k, v in metrics.items())
-            print(f"{env_name:11s} {arm:13s} {cells}")
-    print(
-        f"{len(result['units'])} units ({result['n_skipped']} already finished, "
-        f"{result['n_run']} run) in {result['wall_time_s']:.1f} s; folder: {args.out}"
-    )
-    return 0

@@ -303,10 +303,6 @@ def _run_local(
     map_units(functools.partial(run_unit, report=report), pending, jobs, on_done, inline=inline)
 
 
-def _run_reporting(unit: Unit, report: ProgressFile | None) -> UnitResult:
-    return run_unit(unit, report=report)
-
-
 def _run_ray(
     pending: list[Unit],
     jobs: int,
@@ -330,8 +326,8 @@ def _run_ray(
                 ray.init(address=address, include_dashboard=False, log_to_driver=False)
         with contextlib.suppress(ImportError):  # what ray.shutdown imports: not on Ctrl-C
             import ray.dag.compiled_dag_node
-        task = ray.remote(num_cpus=1)(_run_reporting)
-        refs = [task.remote(unit, report) for unit in pending]
+        task = ray.remote(num_cpus=1)(run_unit)  # workers show as ray::run_unit
+        refs = [task.remote(unit, report=report) for unit in pending]  # type: ignore[call-arg]
         while refs:
             # a short timeout: a blocked ray.wait notices Ctrl-C only about once a second
             ready, refs = ray.wait(refs, num_returns=1, timeout=0.1)
