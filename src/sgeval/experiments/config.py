@@ -379,7 +379,7 @@ class SweepConfig(ConfigBase):
     }
 
     experiment: str = setting("table9", "``table5`` or ``table9``.")
-    base: Table5Config | Table9Config | None = setting(  # noqa: RUF009 (a dataclasses.field)
+    base: Table5Config | Table9Config | None = setting(
         None,
         "The config the readings are applied to; None is the experiment's default config. "
         "Must match ``experiment``. On the command line: the experiment's own flags.",

@@ -266,14 +266,8 @@ def _run_table9(unit: Unit, progress: bool, report: Callable[..., None] | None) 
     cfg = cast(Table9Config, unit.config)
     env_seed, agent_seed = unit_seeds(unit.seed)
     env = make_grid(cfg)
-    agent = QLearningAgent(
-        int(env.observation_space.n),
-        int(env.action_space.n),
-        alpha=cfg.alpha,
-        gamma=cfg.gamma,
-        epsilon=cfg.epsilon,
-        q_init=cfg.q_init,
-        seed=agent_seed,
+    agent = QLearningAgent.from_config(
+        int(env.observation_space.n), int(env.action_space.n), cfg, seed=agent_seed
     )
     # One evaluator for the whole run: the stream state (habituation, no-change counter,
     # error window) carries across actions and trials; the predictor is reset per action.
