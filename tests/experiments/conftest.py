@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from _experiment_helpers import tiny5, tiny9
 
+from _support.experiments import tiny5, tiny9
 from sgeval.experiments import Table5Config, Table9Config
 
 

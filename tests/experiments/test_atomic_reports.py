@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny9
 from matplotlib.figure import Figure
 
+from _support.experiments import tiny9
 from sgeval.cli import main
 from sgeval.experiments import load_experiment, run_experiment
 from sgeval.experiments.diagnostics import plot_q_traces

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny9
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _support.experiments import tiny9
 from sgeval.errors import ConfigError
 from sgeval.experiments import run_experiment
 from sgeval.experiments.claims import (

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _experiment_helpers import TINY_A, TINY_B, tiny9
 
+from _support.experiments import TINY_A, TINY_B, tiny9
 from sgeval.agents import QLearningAgent
 from sgeval.cli.main import main
 from sgeval.envs.layouts import ACTION_DELTAS, GRID_LAYOUT_A, GRID_LAYOUT_B, as_layout

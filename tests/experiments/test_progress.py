@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny9
 
+from _support.experiments import tiny9
 from sgeval.experiments import run_experiment
 from sgeval.experiments.progress import PROGRESS_PREFIX, ProgressFile, read_progress, trial_bar
 from sgeval.experiments.store import sweep_temporaries

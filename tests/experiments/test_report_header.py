@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from _experiment_helpers import tiny5, tiny9
-
+from _support.experiments import tiny5, tiny9
 from sgeval.experiments import Table5Config, Table9Config, run_experiment
 from sgeval.experiments.report import departures, write_report
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny9
 
+from _support.experiments import tiny9
 from sgeval.cli import main
 from sgeval.errors import ConfigError
 from sgeval.experiments import load_experiment, run_experiment

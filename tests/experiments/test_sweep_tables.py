@@ -6,8 +6,8 @@ import copy
 from pathlib import Path
 
 import pytest
-from _experiment_helpers import tiny9
 
+from _support.experiments import tiny9
 from sgeval.experiments import PAPER_RESULTS, SweepConfig, run_experiment
 from sgeval.experiments.tables import sweep_paper_rows
 

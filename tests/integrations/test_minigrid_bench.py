@@ -9,7 +9,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from _integration_threads import one_torch_thread  # noqa: F401  (autouse fixture)
+
+from _support.threads import one_torch_thread  # noqa: F401  (autouse fixture)
 
 pytest.importorskip("minigrid")
 pytest.importorskip("stable_baselines3")

@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _integration_threads import one_torch_thread  # noqa: F401  (autouse fixture)
+
+from _support.threads import one_torch_thread  # noqa: F401  (autouse fixture)
 
 pytest.importorskip("stable_baselines3")
 

@@ -7,9 +7,9 @@ import gc
 
 import gymnasium as gym
 import pytest
-from _toy_env import ToySensorEnv
 
 import sgeval.envs  # noqa: F401  (registers the sgeval envs)
+from _support.toy_env import ToySensorEnv
 from sgeval.errors import ConfigError
 from sgeval.rewards import CountReward, ICMReward, RNDReward, SGEReward
 from sgeval.wrappers import IntrinsicRewardWrapper, build_module

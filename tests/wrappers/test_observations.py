@@ -7,10 +7,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-from _toy_env import ToySensorEnv
-from gymnasium import spaces
 
 import sgeval.envs  # noqa: F401  (registers the sgeval envs)
+from _support.toy_env import TextObsEnv
 from sgeval.errors import ConfigError
 from sgeval.rewards import CountReward, ICMReward, SGEReward
 from sgeval.wrappers import IntrinsicRewardWrapper, module_observation_space
@@ -31,19 +30,6 @@ def test_sensor_fn_gets_the_envs_own_dict_observation() -> None:
     assert isinstance(seen[-1], dict) and set(seen[-1]) == {"cell", "features"}
     np.testing.assert_array_equal(seen[-1]["features"], obs["features"])
     assert -1.0 <= info["intrinsic"] <= 1.0
-
-
-class TextObsEnv(ToySensorEnv):
-    """The toy corridor with a Dict observation holding a Text subspace."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.observation_space = spaces.Dict(
-            {"cell": spaces.Discrete(6), "mission": spaces.Text(max_length=20)}
-        )
-
-    def _obs(self) -> Any:
-        return {"cell": np.int64(self._pos), "mission": "go right"}
 
 
 def test_module_that_reads_no_observation_works_on_a_text_space() -> None:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from _toy_env import N_INPUTS, ToySensorEnv
 from gymnasium.utils.env_checker import check_env
 
 import sgeval.envs  # noqa: F401  (registers the sgeval envs)
+from _support.toy_env import N_INPUTS, ToySensorEnv
 from sgeval.errors import ConfigError, InputError, LifecycleError
 from sgeval.rewards import (
     CountReward,

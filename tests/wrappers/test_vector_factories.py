@@ -11,12 +11,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-from _toy_env import ToySensorEnv
 from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from test_observations import TextObsEnv
 
 import sgeval.envs  # noqa: F401  (registers the sgeval envs)
+from _support.toy_env import TextObsEnv, ToySensorEnv
 from sgeval.errors import ConfigError
 from sgeval.evaluators import BatchedSensorEvaluator
 from sgeval.rewards import CountReward, ICMReward, RNDReward, SGEReward

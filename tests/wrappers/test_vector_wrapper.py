@@ -5,10 +5,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from _toy_env import N_INPUTS, ToySensorEnv
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import sgeval.envs  # noqa: F401  (registers the sgeval envs)
+from _support.toy_env import N_INPUTS, ToySensorEnv
 from sgeval.errors import ConfigError, LifecycleError
 from sgeval.rewards import CountReward, RNDReward, SGEReward
 from sgeval.wrappers import (

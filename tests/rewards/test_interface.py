@@ -6,8 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-from _reward_helpers import FACTORIES, batch_stream, random_batch, run
 
+from _support.rewards import FACTORIES, batch_stream, random_batch, run
 from sgeval.errors import ConfigError, InputError, LifecycleError
 from sgeval.rewards import IntrinsicReward, TransitionBatch
 from sgeval.rewards.moments import RunningMoments, update_moments

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny5, tiny9
 from hypothesis import given
 from hypothesis import strategies as st
 
+from _support.experiments import tiny5, tiny9
 from sgeval.errors import ConfigError
 from sgeval.experiments import PAPER_RESULTS, SweepConfig, run_experiment
 from sgeval.experiments.report import (

@@ -53,3 +53,16 @@ class ToySensorEnv(gym.Env[Any, np.int64]):
         amp = 0.5 + 1.5 * self._pos
         info = {"sensor": amp * self.np_random.uniform(-1.0, 1.0, size=N_INPUTS)}
         return self._obs(), reward, terminated, self._t >= self.max_steps and not terminated, info
+
+
+class TextObsEnv(ToySensorEnv):
+    """The toy corridor with a Dict observation holding a Text subspace."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.observation_space = spaces.Dict(
+            {"cell": spaces.Discrete(6), "mission": spaces.Text(max_length=20)}
+        )
+
+    def _obs(self) -> Any:
+        return {"cell": np.int64(self._pos), "mission": "go right"}

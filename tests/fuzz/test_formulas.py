@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _fuzz_helpers import FUZZ, in_bound, junk, junk_scalar, no_nan, run_clean
 from hypothesis import example, given
 from hypothesis import strategies as st
 
 import sgeval.formulas as F
+from _support.fuzz import FUZZ, in_bound, junk, junk_scalar, no_nan, run_clean
 from sgeval.errors import ConfigError, InputError
 from sgeval.evaluators import ProposedConstants
 

@@ -9,7 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _fuzz_helpers import (
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from _support.fuzz import (
     FUZZ,
     FUZZ_SLOW,
     in_bound,
@@ -21,9 +24,6 @@ from _fuzz_helpers import (
     same,
     tampered,
 )
-from hypothesis import HealthCheck, example, given, settings
-from hypothesis import strategies as st
-
 from sgeval.errors import ConfigError, InputError
 from sgeval.evaluators import METHODS, MultiSensorEvaluator, SensorEvaluator
 from sgeval.predictors import make_predictor, predict_sequence

@@ -7,8 +7,8 @@ import pickle
 from typing import Any
 
 import pytest
-from _experiment_helpers import TINY_A, TINY_B, tiny5, tiny9
 
+from _support.experiments import TINY_A, TINY_B, tiny5, tiny9
 from sgeval.errors import ConfigError
 from sgeval.experiments import (
     OPTION_REGISTER,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _experiment_helpers import TINY_A, tiny5, tiny9
 
+from _support.experiments import TINY_A, tiny5, tiny9
 from sgeval.agents import QLearningAgent
 from sgeval.envs.layouts import parse_layout
 from sgeval.errors import ConfigError

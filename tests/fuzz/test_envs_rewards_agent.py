@@ -8,7 +8,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _fuzz_helpers import (
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from _support.fuzz import (
     FUZZ,
     FUZZ_SLOW,
     junk,
@@ -19,9 +22,6 @@ from _fuzz_helpers import (
     same,
     tampered,
 )
-from hypothesis import HealthCheck, example, given, settings
-from hypothesis import strategies as st
-
 from sgeval.agents import QLearningAgent
 from sgeval.envs import NoisyTVGrid, VibrationCorridor, VibrationGrid, parse_layout
 from sgeval.errors import ConfigError, InputError

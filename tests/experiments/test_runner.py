@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _experiment_helpers import tiny5, tiny9
 
+from _support.experiments import tiny5, tiny9
 from sgeval.errors import ConfigError
 from sgeval.experiments import (
     SweepConfig,
