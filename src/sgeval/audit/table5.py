@@ -43,8 +43,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+import sgeval.audit.cells as cells
+import sgeval.audit.lp as lp
 from sgeval._validation import check_choice, check_int, check_positive
-from sgeval.audit import cells, lp
 from sgeval.audit.bounds import ZONE_AMPLITUDES, dg_band, dg_box, magnitude_range
 from sgeval.errors import ConfigError, describe
 from sgeval.evaluators import METHODS

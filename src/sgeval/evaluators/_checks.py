@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import sgeval.evaluators._kernel as K
 from sgeval._validation import MAX_INPUT, check_finite_scalar, plain_equal
 from sgeval.errors import ConfigError, SGEvalError, describe
-from sgeval.evaluators import _kernel as K
 from sgeval.evaluators.constants import CommonConstants
 from sgeval.predictors import check_predictor
 

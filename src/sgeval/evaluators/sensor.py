@@ -9,10 +9,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval import formulas as F
+import sgeval.evaluators._kernel as K
+import sgeval.formulas as F
 from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_inputs
 from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, describe
-from sgeval.evaluators import _kernel as K
 from sgeval.evaluators._checks import check_evaluator_state
 from sgeval.evaluators.constants import (
     CommonConstants,

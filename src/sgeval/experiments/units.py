@@ -25,11 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
+import sgeval.experiments.diagnostics as diagnostics
 from sgeval.agents import QLearningAgent
 from sgeval.errors import ConfigError
 from sgeval.evaluators import SensorEvaluator, apply_reading, constants_for
 from sgeval.evaluators.constants import CommonConstants
-from sgeval.experiments import diagnostics
 from sgeval.experiments.config import ExperimentConfig, SweepConfig, Table5Config, Table9Config
 from sgeval.predictors import make_predictor
 
