@@ -237,16 +237,8 @@ def test_settings_validate(field, value) -> None:
 
 
 # -- the command line -------------------------------------------------------------------
-def _small_only(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sgeval.audit.report as report
-
-    real = report.audit_table5
-    monkeypatch.setattr(report, "audit_table5", lambda **kw: real(zones=("small",), **kw))
-
-
-def test_cli_json_schema(monkeypatch, capsys) -> None:
-    _small_only(monkeypatch)
-    assert main(["audit", "table5", "--json"]) == 0
+def test_cli_json_schema(capsys) -> None:
+    assert main(["audit", "table5", "--json", "--zone", "small"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == len(audit_readings())
     for row in rows:
@@ -260,21 +252,35 @@ def test_cli_json_schema(monkeypatch, capsys) -> None:
             assert "mean_abs_D" in row["distribution"] and "certificate" not in row
 
 
-def test_cli_table(monkeypatch, capsys) -> None:
-    _small_only(monkeypatch)
-    assert main(["audit", "table5"]) == 0
+def test_cli_table(capsys) -> None:
+    assert main(["audit", "table5", "--zone", "small"]) == 0
     out = capsys.readouterr().out
     assert "Table 5 audit" in out and "A15=E A2=split A1=multiplicative A16=2mC^2" in out
     assert "<=" in out and "cases in" in out
 
 
-@pytest.mark.parametrize("argv", [["audit"], ["audit", "table9"], ["audit", "table5", "--x"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["audit"],
+        ["audit", "table9"],
+        ["audit", "table5", "--x"],
+        ["audit", "table5", "--zone", "x"],
+    ],
+)
 def test_cli_bad_arguments_give_one_line(argv, capsys) -> None:
     with pytest.raises(SystemExit) as exc:
         main(argv)
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("sgeval") and "error" in err[-1]
+
+
+def test_run_audit_command_refuses_an_unknown_zone() -> None:
+    from sgeval.audit import run_audit_command
+
+    with pytest.raises(ConfigError, match="zone"):
+        run_audit_command(zones=["huge"])
 
 
 def test_format_audit_marks() -> None:

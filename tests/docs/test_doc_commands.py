@@ -104,8 +104,8 @@ BUDGETS: dict[tuple[str, ...], Budget] = {
         "--frames": "256",
         "--envs": "doorkey-tv",
     },
-    # no budget flag exists: the LP audit runs in full (minutes on a loaded machine)
-    ("audit", "table5"): {},
+    # one zone of the three: the LP audit in full takes minutes on a loaded machine
+    ("audit", "table5"): {"--zone": "small"},
     ("readings",): {},
 }
 SLOW = frozenset({("audit", "table5"), ("bench", "minigrid"), ("reproduce", "quick")})

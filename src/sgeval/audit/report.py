@@ -6,6 +6,8 @@ import json
 import time
 from collections.abc import Sequence
 
+from sgeval._validation import check_choice
+from sgeval.audit.bounds import ZONE_AMPLITUDES
 from sgeval.audit.table5 import AuditResult, AuditSettings, audit_table5
 
 __all__ = ["format_audit", "results_json", "run_audit_command"]
@@ -83,10 +85,18 @@ def results_json(results: Sequence[AuditResult]) -> str:
     return json.dumps([r.to_dict() for r in results], indent=1, allow_nan=False)
 
 
-def run_audit_command(*, json_output: bool = False) -> int:
-    """``sgeval audit table5``: print the audit; returns the exit status 0."""
+def run_audit_command(*, json_output: bool = False, zones: Sequence[str] | None = None) -> int:
+    """``sgeval audit table5``: print the audit (of ``zones``, default all three); returns
+    the exit status 0.
+
+    Raises:
+        ConfigError: a zone that is not ``small``, ``medium`` or ``large``.
+    """
     t0 = time.perf_counter()
-    results = audit_table5()
+    chosen = tuple(ZONE_AMPLITUDES) if zones is None else tuple(zones)
+    for zone in chosen:
+        check_choice("zone", zone, tuple(ZONE_AMPLITUDES))
+    results = audit_table5(zones=chosen)
     if json_output:
         print(results_json(results))
     else:

@@ -10,7 +10,7 @@
                  --grid A1=multiplicative,additive [--methods ...] [--seeds N] [--jobs N]
     sgeval bench noisy-tv|vibration-grid|minigrid --out DIR ...   (sgeval.cli.bench)
     sgeval readings                        (list the ambiguity register and the presets)
-    sgeval audit table5 [--json]           (is Table 5 consistent with any error distribution?)
+    sgeval audit table5 [--json] [--zone Z]  (is Table 5 consistent with any error distribution?)
     sgeval report DIR                      (redraw the plots and report of a run folder)
 
 The config flags are generated from the config dataclasses (:mod:`sgeval.cli.options`):
@@ -180,6 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
         "table5", help="is Table 5 consistent with any error distribution? (LP, HiGHS)"
     )
     t5.add_argument("--json", action="store_true", help="print a JSON list instead of tables")
+    t5.add_argument(
+        "--zone",
+        nargs="+",
+        choices=("small", "medium", "large"),
+        default=None,
+        help="the vibration zones to audit (default: all three)",
+    )
     rp = sub.add_parser(
         "report",
         help="redraw the plots and report.md of a finished run or benchmark folder",
@@ -382,7 +389,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "audit":
             from sgeval.audit import run_audit_command
 
-            return run_audit_command(json_output=args.json)
+            return run_audit_command(json_output=args.json, zones=args.zone)
         if args.command == "bench":
             from sgeval.cli.bench import run_bench_command
 
