@@ -109,3 +109,17 @@ def test_config_errors_name_the_field(kwargs: dict[str, object], field: str) -> 
     args: dict[str, object] = {"observation_space": spaces.Discrete(K), **kwargs}
     with pytest.raises(ConfigError, match=field):
         RNDReward(**args)  # type: ignore[arg-type]
+
+
+def test_a_state_with_no_running_returns_is_refused() -> None:
+    # found by the fuzz suite in CI: returns = [] was accepted and fixed n_envs = 0,
+    # so that every later batch was refused
+    module = RNDReward(spaces.Discrete(4), feature_dim=4, hidden_dim=8)
+    module.reset(0)
+    state = module.state_dict()
+    bad = {**state, "module": {**state["module"], "returns": np.asarray([])}}
+    before = module.state_dict()
+    with pytest.raises(ConfigError, match="returns"):
+        module.load_state_dict(bad)
+    after = module.state_dict()
+    assert before["module"]["returns"] is None and after["module"]["returns"] is None

@@ -252,6 +252,8 @@ class RNDReward(IntrinsicReward):
         n_envs = self._n_envs
         if returns is not None:
             returns = as_finite_array("state['returns']", returns, ndim=1).copy()
+            if returns.shape[0] == 0:  # n_envs = 0 would refuse every batch
+                raise InputError("state['returns'] must hold one return per env, got none")
             if n_envs is not None and returns.shape != (n_envs,):
                 raise InputError(
                     f"state['returns'] must have shape (n_envs,) = ({n_envs},), "
