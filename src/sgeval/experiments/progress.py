@@ -113,11 +113,16 @@ def trial_bar(
     thread.start()
     try:
         yield reporter, finished
-    finally:
+    except BaseException:
+        # interrupted: leave at once (the poller is a daemon thread); Ctrl-C must stop
+        # a run within a second or two
         stop.set()
-        thread.join(2 * poll + 1.0)
-        refresh()  # the final count, whatever the last poll saw
         bar.close()
+        raise
+    stop.set()
+    thread.join(poll + 1.0)
+    refresh()  # the final count, whatever the last poll saw
+    bar.close()
 
 
 class _Finished:
