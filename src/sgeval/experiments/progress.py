@@ -92,7 +92,7 @@ def trial_bar(
     write per ``interval``).
     """
     reporter = ProgressFile(folder)
-    finished = _Finished(folder, work)
+    finished = _Finished(folder)
     if not enabled or not work:
         yield reporter, finished
         return
@@ -128,9 +128,8 @@ def trial_bar(
 class _Finished:
     """Marks units finished and removes their progress files."""
 
-    def __init__(self, folder: Path, work: dict[str, int]) -> None:
+    def __init__(self, folder: Path) -> None:
         self.folder = folder
-        self.work = work
         self.done: set[str] = set()
 
     def __call__(self, unit_id: str) -> None:
