@@ -14,7 +14,7 @@ from scipy.linalg.blas import ddot
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.svm import SVR
 
-from sgeval.predictors._numba import libsvm, numerics
+from sgeval.predictors._numba import libsvm, numerics, smo
 from sgeval.predictors._numba.window import Params, allocate
 from sgeval.predictors.svr import SVRPredictor
 
@@ -196,6 +196,67 @@ def test_one_sample_like_sklearn() -> None:
 
 
 # --------------------------------------------------------------------------- arithmetic
+
+
+def libsvm_clip(
+    ai: float, aj: float, gi: float, gj: float, same: bool, quad: float, C: float
+) -> tuple[float, float]:
+    """libsvm's two-variable update as its ``Solver::Solve`` writes it (``C_i = C_j = C``)."""
+    if not same:
+        delta = (-gi - gj) / quad
+        diff = ai - aj
+        ai += delta
+        aj += delta
+        if diff > 0:
+            if aj < 0:
+                aj, ai = 0.0, diff
+        elif ai < 0:
+            ai, aj = 0.0, -diff
+        if diff > 0:
+            if ai > C:
+                ai, aj = C, C - diff
+        elif aj > C:
+            aj, ai = C, C + diff
+        return ai, aj
+    delta = (gi - gj) / quad
+    total = ai + aj
+    ai -= delta
+    aj += delta
+    if total > C:
+        if ai > C:
+            ai, aj = C, total - C
+    elif aj < 0:
+        aj, ai = 0.0, total
+    if total > C:
+        if aj > C:
+            aj, ai = C, total - C
+    elif ai < 0:
+        ai, aj = 0.0, total
+    return ai, aj
+
+
+def test_clip_step_is_libsvms_update_bit_for_bit() -> None:
+    rng = np.random.default_rng(3)
+    C = 1.0
+    alphas = [0.0, -0.0, 1e-300, 0.3, 0.5, 1.0 - 1e-16, 1.0]
+    grads = [0.0, -0.0, 1e-12, -0.7, 0.7, 3.0, -3.0]
+    cases = [
+        (ai, aj, gi, gj, same, 0.9)
+        for ai in alphas
+        for aj in alphas
+        for gi in grads
+        for gj in grads[::2]
+        for same in (False, True)
+    ]
+    cases += [
+        (*rng.uniform(0, C, 2), *rng.normal(0, 2, 2), bool(rng.integers(2)), rng.uniform(1e-12, 2))
+        for _ in range(2000)
+    ]
+    for ai, aj, gi, gj, same, quad in cases:
+        got = smo.clip_step(ai, aj, gi, gj, same, quad, C)
+        want = libsvm_clip(ai, aj, gi, gj, same, quad, C)
+        case = (ai, aj, gi, gj, same, quad)
+        assert np.array_equal(np.array(got).view(np.int64), np.array(want).view(np.int64)), case
 
 
 @settings(max_examples=60, deadline=None)

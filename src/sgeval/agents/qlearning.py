@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -189,10 +190,7 @@ class QLearningAgent:
         return {
             "n_states": self.n_states,
             "n_actions": self.n_actions,
-            "alpha": self.alpha,
-            "gamma": self.gamma,
-            "epsilon": self.epsilon,
-            "q_init": self.q_init,
+            **{f.name: getattr(self, f.name) for f in fields(QLearningConfig)},
             "q": self.q.copy(),
             "rng": self.rng.bit_generator.state,
         }

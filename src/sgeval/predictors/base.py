@@ -25,7 +25,7 @@ Optional methods, which every built-in predictor provides (through
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -90,7 +90,8 @@ class BasePredictor:
 
     A subclass provides
 
-    * ``_config()``: its constructor arguments (a dict of plain values; ``repr`` and the
+    * ``_CONFIG_FIELDS``: the names of its constructor arguments, in order, each held in
+      the attribute of that name (``_config()``, their values, gives ``repr`` and the
       state's ``"config"`` entry);
     * ``predict_next()``, ``reset()`` and ``_learn(value)`` (``update`` after the check);
     * optionally ``_run(psis, out)``, a compiled ``predict_sequence`` (the default loops);
@@ -104,10 +105,13 @@ class BasePredictor:
     ``predict_sequence`` raise :class:`~sgeval.errors.InputError` naming ``psi``/``psis``.
     """
 
+    #: The constructor arguments, in order (attributes of the same names).
+    _CONFIG_FIELDS: ClassVar[tuple[str, ...]] = ()
+
     # ------------------------------------------------------------------ subclass hooks
 
     def _config(self) -> dict[str, Any]:
-        raise NotImplementedError
+        return {name: getattr(self, name) for name in self._CONFIG_FIELDS}
 
     def _state(self) -> dict[str, Any]:
         raise NotImplementedError

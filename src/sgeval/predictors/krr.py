@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -26,17 +26,19 @@ from numpy.typing import NDArray
 
 from sgeval._validation import MAX_INPUT, check_positive
 from sgeval.errors import ConfigError
+from sgeval.predictors._compiled import CompiledLoop, JitFunctions
+from sgeval.predictors._numba.numerics import dot_plain
 from sgeval.predictors._numba.window import (
-    I_HLEN,
-    I_N,
     I_NP,
     append_history,
+    completes_pair,
     fallback_mean,
     query_point,
+    store_pair,
 )
 from sgeval.predictors.base import WindowedPredictor
 
-__all__ = ["KRRPredictor"]
+__all__ = ["KRRParams", "KRRPredictor", "KRRState"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,38 +99,47 @@ def _forward(L: Any, b: Any, out: Any, n: int) -> None:
         out[i] = v / L[i, i]
 
 
+class KRRState(NamedTuple):
+    """The arrays of one KRR predictor (``hist`` and ``ints`` as in :mod:`._numba.window`).
+
+    ``PX`` (ms, d) and ``Py`` (ms,) are the pairs, oldest first; ``L`` (ms, ms) the
+    factor of their ``K + alpha I`` and ``z`` (ms,) ``L^{-1} y``; ``q`` (d,), ``kq`` and
+    ``u`` (ms,) are scratch (the query, its kernel row and ``L^{-1} k(q)``).
+    """
+
+    hist: Any
+    ints: Any
+    PX: Any
+    Py: Any
+    L: Any
+    z: Any
+    q: Any
+    kq: Any
+    u: Any
+
+
+class KRRParams(NamedTuple):
+    """The settings the compiled functions read."""
+
+    time_features: bool
+    window: int
+    min_samples: int
+    gamma: float
+    alpha: float
+
+
 @njit(cache=True, error_model="numpy")
-def _push(
-    psi: float,
-    hist: Any,
-    ints: Any,
-    PX: Any,
-    Py: Any,
-    L: Any,
-    z: Any,
-    tmp: Any,
-    time_features: bool,
-    window: int,
-    gamma: float,
-    alpha: float,
-) -> None:
-    ms = Py.shape[0]
-    n = ints[I_N]
-    hlen = ints[I_HLEN]
-    if time_features or (n >= window and hlen >= window):
+def _push(psi: float, st: KRRState, pr: KRRParams) -> None:
+    ints, PX, Py, L, z = st.ints, st.PX, st.Py, st.L, st.z
+    if completes_pair(ints, pr.time_features, pr.window):
         npairs = ints[I_NP]
-        slid = npairs == ms
+        slid = npairs == Py.shape[0]
         if slid:
-            _drop_first(PX, Py, L, npairs, tmp)
+            _drop_first(PX, Py, L, npairs, st.u)
             npairs -= 1
         s = npairs
-        if time_features:
-            PX[s, 0] = float(n)
-        else:
-            for d in range(window):
-                PX[s, d] = hist[hlen - window + d]
-        Py[s] = psi
-        _append_row(PX, L, s, gamma, alpha, tmp)
+        store_pair(PX, Py, s, st.hist, ints, psi, pr.time_features, pr.window)
+        _append_row(PX, L, s, pr.gamma, pr.alpha, st.u)
         if slid:
             _forward(L, Py, z, s + 1)
         else:
@@ -137,61 +148,30 @@ def _push(
                 v -= L[s, t] * z[t]
             z[s] = v / L[s, s]
         ints[I_NP] = s + 1
-    append_history(hist, ints, psi)
+    append_history(st.hist, ints, psi)
 
 
 @njit(cache=True, error_model="numpy")
-def _forecast(
-    hist: Any,
-    ints: Any,
-    PX: Any,
-    L: Any,
-    z: Any,
-    q: Any,
-    kq: Any,
-    u: Any,
-    time_features: bool,
-    min_samples: int,
-    gamma: float,
-) -> float:
-    npairs = ints[I_NP]
-    if npairs < min_samples:
-        return fallback_mean(hist, ints)
-    query_point(hist, ints, q, time_features)
+def _forecast(st: KRRState, pr: KRRParams) -> float:
+    npairs = st.ints[I_NP]
+    if npairs < pr.min_samples:
+        return fallback_mean(st.hist, st.ints)
+    q, kq, u = st.q, st.kq, st.u
+    query_point(st.hist, st.ints, q, pr.time_features)
     for t in range(npairs):
-        kq[t] = _rbf(q, PX[t], gamma)
-    _forward(L, kq, u, npairs)
-    f = 0.0
-    for t in range(npairs):
-        f += u[t] * z[t]
-    return f
+        kq[t] = _rbf(q, st.PX[t], pr.gamma)
+    _forward(st.L, kq, u, npairs)
+    return dot_plain(u, st.z, npairs)
 
 
 @njit(cache=True, error_model="numpy")
-def _run(
-    psis: Any,
-    out: Any,
-    hist: Any,
-    ints: Any,
-    PX: Any,
-    Py: Any,
-    L: Any,
-    z: Any,
-    q: Any,
-    kq: Any,
-    u: Any,
-    time_features: bool,
-    window: int,
-    min_samples: int,
-    gamma: float,
-    alpha: float,
-) -> None:
+def _run(psis: Any, out: Any, st: KRRState, pr: KRRParams) -> None:
     for j in range(psis.shape[0]):
-        out[j] = _forecast(hist, ints, PX, L, z, q, kq, u, time_features, min_samples, gamma)
-        _push(psis[j], hist, ints, PX, Py, L, z, u, time_features, window, gamma, alpha)
+        out[j] = _forecast(st, pr)
+        _push(psis[j], st, pr)
 
 
-class KRRPredictor(WindowedPredictor):
+class KRRPredictor(CompiledLoop, WindowedPredictor):
     """Kernel ridge regression (RBF kernel) on the SVR's training pairs.
 
     Args:
@@ -207,16 +187,10 @@ class KRRPredictor(WindowedPredictor):
         ConfigError: an argument is out of range or of the wrong type.
     """
 
-    # the state arrays (set together by reset() and load_state_dict())
-    _hist: NDArray[np.float64]
-    _ints: NDArray[np.int64]
-    _PX: NDArray[np.float64]
-    _Py: NDArray[np.float64]
-    _L: NDArray[np.float64]
-    _z: NDArray[np.float64]
-    _q: NDArray[np.float64]
-    _kq: NDArray[np.float64]
-    _u: NDArray[np.float64]
+    _CONFIG_FIELDS = ("features", "window", "gamma", "alpha", "max_samples", "min_samples")
+
+    _jit = JitFunctions(_forecast, _push, _run)
+    _st: KRRState  # set together by reset() and load_state_dict()
 
     def __init__(
         self,
@@ -231,106 +205,40 @@ class KRRPredictor(WindowedPredictor):
         self._init_window(features, window, max_samples, min_samples)
         self.gamma = check_positive("gamma", gamma)
         self.alpha = check_positive("alpha", alpha)
-        vars(self).update(self._allocated())
+        self._pr = KRRParams(
+            time_features=self.features == "time",
+            window=self.window,
+            min_samples=self.min_samples,
+            gamma=self.gamma,
+            alpha=self.alpha,
+        )
+        self.reset()
 
-    def _allocated(self) -> dict[str, Any]:
+    def _allocated(self) -> KRRState:
         ms, d = self.max_samples, self._dim
-        return {
-            "_hist": np.zeros(self._cap, dtype=np.float64),
-            "_ints": np.zeros(4, dtype=np.int64),
-            "_PX": np.zeros((ms, d), dtype=np.float64),
-            "_Py": np.zeros(ms, dtype=np.float64),
-            "_L": np.zeros((ms, ms), dtype=np.float64),
-            "_z": np.zeros(ms, dtype=np.float64),
-            "_q": np.zeros(d, dtype=np.float64),
-            "_kq": np.zeros(ms, dtype=np.float64),
-            "_u": np.zeros(ms, dtype=np.float64),
-        }
-
-    @property
-    def n_inputs(self) -> int:
-        """Inputs seen since the last reset."""
-        return int(self._ints[I_N])
+        return KRRState(
+            hist=np.zeros(self._cap, dtype=np.float64),
+            ints=np.zeros(4, dtype=np.int64),
+            PX=np.zeros((ms, d), dtype=np.float64),
+            Py=np.zeros(ms, dtype=np.float64),
+            L=np.zeros((ms, ms), dtype=np.float64),
+            z=np.zeros(ms, dtype=np.float64),
+            q=np.zeros(d, dtype=np.float64),
+            kq=np.zeros(ms, dtype=np.float64),
+            u=np.zeros(ms, dtype=np.float64),
+        )
 
     @property
     def n_pairs(self) -> int:
         """Training pairs currently held."""
-        return int(self._ints[I_NP])
-
-    def reset(self) -> None:
-        """Forget every input (called at the start of each action)."""
-        vars(self).update(self._allocated())
-
-    def predict_next(self) -> float:
-        """Forecast the next input from the inputs seen since the last reset."""
-        return float(
-            _forecast(
-                self._hist,
-                self._ints,
-                self._PX,
-                self._L,
-                self._z,
-                self._q,
-                self._kq,
-                self._u,
-                self.features == "time",
-                self.min_samples,
-                self.gamma,
-            )
-        )
-
-    def _learn(self, value: float) -> None:
-        _push(
-            value,
-            self._hist,
-            self._ints,
-            self._PX,
-            self._Py,
-            self._L,
-            self._z,
-            self._u,
-            self.features == "time",
-            self.window,
-            self.gamma,
-            self.alpha,
-        )
-
-    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-        _run(
-            psis,
-            out,
-            self._hist,
-            self._ints,
-            self._PX,
-            self._Py,
-            self._L,
-            self._z,
-            self._q,
-            self._kq,
-            self._u,
-            self.features == "time",
-            self.window,
-            self.min_samples,
-            self.gamma,
-            self.alpha,
-        )
+        return int(self._st.ints[I_NP])
 
     def training_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The current training pairs: X of shape ``(n_pairs, d)``, y of shape ``(n_pairs,)``."""
         m = self.n_pairs
-        return self._PX[:m].copy(), self._Py[:m].copy()
+        return self._st.PX[:m].copy(), self._st.Py[:m].copy()
 
     # ------------------------------------------------------------------ persistence
-
-    def _config(self) -> dict[str, Any]:
-        return {
-            "features": self.features,
-            "window": self.window,
-            "gamma": self.gamma,
-            "alpha": self.alpha,
-            "max_samples": self.max_samples,
-            "min_samples": self.min_samples,
-        }
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: ``config``, ``n_inputs``, ``history``
@@ -343,13 +251,13 @@ class KRRPredictor(WindowedPredictor):
 
     def _state(self) -> dict[str, Any]:
         m = self.n_pairs
+        X, y = self.training_data()
         return {
-            "n_inputs": self.n_inputs,
-            "history": self._hist[: int(self._ints[I_HLEN])].copy(),
-            "L": self._L[:m, :m].copy(),
-            "z": self._z[:m].copy(),
-            "X": self._PX[:m].copy(),
-            "y": self._Py[:m].copy(),
+            **self._history_state(),
+            "L": self._st.L[:m, :m].copy(),
+            "z": self._st.z[:m].copy(),
+            "X": X,
+            "y": y,
         }
 
     def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
@@ -362,14 +270,11 @@ class KRRPredictor(WindowedPredictor):
         if np.any(np.diagonal(L) <= 0.0):
             # the forecast divides by the factor's diagonal
             raise ConfigError("state['L'] must have a positive diagonal (a Cholesky factor)")
-        attrs = self._allocated()
-        attrs["_hist"][: hist.shape[0]] = hist
-        ints = attrs["_ints"]
-        ints[I_N] = n
-        ints[I_HLEN] = hist.shape[0]
-        ints[I_NP] = m
-        attrs["_L"][:m, :m] = L
-        attrs["_z"][:m] = z
-        attrs["_PX"][:m] = X
-        attrs["_Py"][:m] = y
-        return attrs
+        st = self._allocated()
+        self._restore_history(st, n, hist)
+        st.ints[I_NP] = m
+        st.L[:m, :m] = L
+        st.z[:m] = z
+        st.PX[:m] = X
+        st.Py[:m] = y
+        return {"_st": st}

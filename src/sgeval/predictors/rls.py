@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -23,10 +23,12 @@ from numpy.typing import NDArray
 
 from sgeval._validation import check_int, check_interval, check_positive
 from sgeval.errors import ConfigError, describe
+from sgeval.predictors._compiled import CompiledLoop, JitFunctions
+from sgeval.predictors._numba.numerics import dot_plain
 from sgeval.predictors._numba.window import I_HLEN, I_N, I_NP, append_history, fallback_mean
 from sgeval.predictors.base import BasePredictor
 
-__all__ = ["RLSPredictor"]
+__all__ = ["RLSParams", "RLSPredictor", "RLSState"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -37,24 +39,36 @@ def _regressor(hist: Any, hlen: int, phi: Any, window: int, bias: bool) -> None:
         phi[window] = 1.0
 
 
+class RLSState(NamedTuple):
+    """The arrays of one RLS predictor (``hist`` and ``ints`` as in :mod:`._numba.window`).
+
+    ``w`` (p,) are the weights and ``P`` (p, p) the recursion's matrix (``P_0 = delta I``),
+    ``p = window + bias``; ``phi`` and ``Pphi`` (p,) are scratch (the regressor, ``P phi``).
+    """
+
+    hist: Any
+    ints: Any
+    w: Any
+    P: Any
+    phi: Any
+    Pphi: Any
+
+
+class RLSParams(NamedTuple):
+    """The settings the compiled functions read."""
+
+    window: int
+    forgetting: float
+    bias: bool
+
+
 @njit(cache=True, error_model="numpy")
-def _push(
-    psi: float,
-    hist: Any,
-    ints: Any,
-    w: Any,
-    P: Any,
-    phi: Any,
-    Pphi: Any,
-    window: int,
-    forgetting: float,
-    bias: bool,
-) -> None:
-    n = ints[I_N]
-    hlen = ints[I_HLEN]
+def _push(psi: float, st: RLSState, pr: RLSParams) -> None:
+    ints, w, P, phi, Pphi = st.ints, st.w, st.P, st.phi, st.Pphi
+    forgetting = pr.forgetting
     p = w.shape[0]
-    if n >= window:
-        _regressor(hist, hlen, phi, window, bias)
+    if ints[I_N] >= pr.window:
+        _regressor(st.hist, ints[I_HLEN], phi, pr.window, pr.bias)
         denom = forgetting
         err = psi
         for i in range(p):
@@ -70,40 +84,25 @@ def _push(
             for j in range(p):
                 P[i, j] = (P[i, j] - gain * Pphi[j]) / forgetting
         ints[I_NP] += 1
-    append_history(hist, ints, psi)
+    append_history(st.hist, ints, psi)
 
 
 @njit(cache=True, error_model="numpy")
-def _forecast(hist: Any, ints: Any, w: Any, phi: Any, window: int, bias: bool) -> float:
-    if ints[I_NP] == 0:
-        return fallback_mean(hist, ints)
-    _regressor(hist, ints[I_HLEN], phi, window, bias)
-    f = 0.0
-    for i in range(w.shape[0]):
-        f += w[i] * phi[i]
-    return f
+def _forecast(st: RLSState, pr: RLSParams) -> float:
+    if st.ints[I_NP] == 0:
+        return fallback_mean(st.hist, st.ints)
+    _regressor(st.hist, st.ints[I_HLEN], st.phi, pr.window, pr.bias)
+    return dot_plain(st.w, st.phi, st.w.shape[0])
 
 
 @njit(cache=True, error_model="numpy")
-def _run(
-    psis: Any,
-    out: Any,
-    hist: Any,
-    ints: Any,
-    w: Any,
-    P: Any,
-    phi: Any,
-    Pphi: Any,
-    window: int,
-    forgetting: float,
-    bias: bool,
-) -> None:
+def _run(psis: Any, out: Any, st: RLSState, pr: RLSParams) -> None:
     for j in range(psis.shape[0]):
-        out[j] = _forecast(hist, ints, w, phi, window, bias)
-        _push(psis[j], hist, ints, w, P, phi, Pphi, window, forgetting, bias)
+        out[j] = _forecast(st, pr)
+        _push(psis[j], st, pr)
 
 
-class RLSPredictor(BasePredictor):
+class RLSPredictor(CompiledLoop, BasePredictor):
     """Recursive least squares forecaster of the next input from the last ``window`` inputs.
 
     Args:
@@ -116,13 +115,10 @@ class RLSPredictor(BasePredictor):
         ConfigError: an argument is out of range or of the wrong type.
     """
 
-    # the state arrays (set together by reset() and load_state_dict())
-    _hist: NDArray[np.float64]
-    _ints: NDArray[np.int64]
-    _w: NDArray[np.float64]
-    _P: NDArray[np.float64]
-    _phi: NDArray[np.float64]
-    _Pphi: NDArray[np.float64]
+    _CONFIG_FIELDS = ("window", "forgetting", "delta", "bias")
+
+    _jit = JitFunctions(_forecast, _push, _run)
+    _st: RLSState  # set together by reset() and load_state_dict()
 
     def __init__(
         self,
@@ -139,75 +135,26 @@ class RLSPredictor(BasePredictor):
             raise ConfigError(f"bias must be a bool, got {describe(bias)}")
         self.bias = bool(bias)
         self._p = self.window + (1 if self.bias else 0)
-        vars(self).update(self._allocated())
+        self._pr = RLSParams(window=self.window, forgetting=self.forgetting, bias=self.bias)
+        self.reset()
 
-    def _allocated(self) -> dict[str, Any]:
+    def _allocated(self) -> RLSState:
         p = self._p
-        return {
-            "_hist": np.zeros(self.window, dtype=np.float64),
-            "_ints": np.zeros(4, dtype=np.int64),
-            "_w": np.zeros(p, dtype=np.float64),
-            "_P": self.delta * np.eye(p, dtype=np.float64),
-            "_phi": np.zeros(p, dtype=np.float64),
-            "_Pphi": np.zeros(p, dtype=np.float64),
-        }
-
-    @property
-    def n_inputs(self) -> int:
-        """Inputs seen since the last reset."""
-        return int(self._ints[I_N])
+        return RLSState(
+            hist=np.zeros(self.window, dtype=np.float64),
+            ints=np.zeros(4, dtype=np.int64),
+            w=np.zeros(p, dtype=np.float64),
+            P=self.delta * np.eye(p, dtype=np.float64),
+            phi=np.zeros(p, dtype=np.float64),
+            Pphi=np.zeros(p, dtype=np.float64),
+        )
 
     @property
     def weights(self) -> NDArray[np.float64]:
         """Current weights: shape ``(window + bias,)``, oldest input first, intercept last."""
-        return self._w.copy()
-
-    def reset(self) -> None:
-        """Forget every input (called at the start of each action)."""
-        vars(self).update(self._allocated())
-
-    def predict_next(self) -> float:
-        """Forecast the next input."""
-        return float(_forecast(self._hist, self._ints, self._w, self._phi, self.window, self.bias))
-
-    def _learn(self, value: float) -> None:
-        _push(
-            value,
-            self._hist,
-            self._ints,
-            self._w,
-            self._P,
-            self._phi,
-            self._Pphi,
-            self.window,
-            self.forgetting,
-            self.bias,
-        )
-
-    def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-        _run(
-            psis,
-            out,
-            self._hist,
-            self._ints,
-            self._w,
-            self._P,
-            self._phi,
-            self._Pphi,
-            self.window,
-            self.forgetting,
-            self.bias,
-        )
+        return self._st.w.copy()
 
     # ------------------------------------------------------------------ persistence
-
-    def _config(self) -> dict[str, Any]:
-        return {
-            "window": self.window,
-            "forgetting": self.forgetting,
-            "delta": self.delta,
-            "bias": self.bias,
-        }
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: ``config``, ``n_inputs``, ``history``
@@ -218,12 +165,7 @@ class RLSPredictor(BasePredictor):
         return ("n_inputs", "history", "weights", "P")
 
     def _state(self) -> dict[str, Any]:
-        return {
-            "n_inputs": self.n_inputs,
-            "history": self._hist[: int(self._ints[I_HLEN])].copy(),
-            "weights": self._w.copy(),
-            "P": self._P.copy(),
-        }
+        return {**self._history_state(), "weights": self.weights, "P": self._st.P.copy()}
 
     def _build_state(self, state: Mapping[str, Any]) -> dict[str, Any]:
         n, hist = self._checked_history(state, self.window)
@@ -231,12 +173,9 @@ class RLSPredictor(BasePredictor):
         # delta (hence P) may be any positive float: only finiteness is required here
         w = self._checked_array(state, "weights", (p,), bound=math.inf)
         P = self._checked_array(state, "P", (p, p), bound=math.inf)
-        attrs = self._allocated()
-        attrs["_hist"][: hist.shape[0]] = hist
-        ints = attrs["_ints"]
-        ints[I_N] = n
-        ints[I_HLEN] = hist.shape[0]
-        ints[I_NP] = max(0, n - self.window)
-        attrs["_w"][:] = w
-        attrs["_P"][:] = P
-        return attrs
+        st = self._allocated()
+        self._restore_history(st, n, hist)
+        st.ints[I_NP] = max(0, n - self.window)
+        st.w[:] = w
+        st.P[:] = P
+        return {"_st": st}

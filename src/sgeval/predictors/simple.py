@@ -25,6 +25,8 @@ class LastValuePredictor(BasePredictor):
         2.0
     """
 
+    _CONFIG_FIELDS = ("initial",)
+
     def __init__(self, initial: float = 0.0) -> None:
         self.initial = check_finite_scalar("initial", initial)
         self._last = self.initial
@@ -45,9 +47,6 @@ class LastValuePredictor(BasePredictor):
             out[0] = self._last
             out[1:] = psis[:-1]
             self._last = float(psis[-1])
-
-    def _config(self) -> dict[str, Any]:
-        return {"initial": self.initial}
 
     def _state_keys(self) -> tuple[str, ...]:
         return ("last",)
@@ -70,6 +69,8 @@ class MeanPredictor(BasePredictor):
         2.0
     """
 
+    _CONFIG_FIELDS = ("initial",)
+
     def __init__(self, initial: float = 0.0) -> None:
         self.initial = check_finite_scalar("initial", initial)
         self._sum = 0.0
@@ -87,9 +88,6 @@ class MeanPredictor(BasePredictor):
     def _learn(self, value: float) -> None:
         self._sum += value
         self._n += 1
-
-    def _config(self) -> dict[str, Any]:
-        return {"initial": self.initial}
 
     def _state_keys(self) -> tuple[str, ...]:
         return ("sum", "n")

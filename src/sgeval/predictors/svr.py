@@ -59,13 +59,13 @@ from sgeval._validation import (
     check_positive,
 )
 from sgeval.errors import ConfigError, describe
+from sgeval.predictors._compiled import ArrayState
 from sgeval.predictors._numba import engine, warm
 from sgeval.predictors._numba.window import (
     F_FORECAST,
     F_KGAMMA,
     I_CACHED,
     I_FV,
-    I_HLEN,
     I_N,
     I_NP,
     Params,
@@ -83,7 +83,7 @@ _BASE_KEYS = ("n_inputs", "history", "cached_forecast")
 _WARM_KEYS = ("alpha", "alpha_star", "f", "f_valid", "kernel_gamma")
 
 
-class SVRPredictor(WindowedPredictor):
+class SVRPredictor(ArrayState, WindowedPredictor):
     """Epsilon-SVR forecaster of the next sensor input, trained on the current action.
 
     Args:
@@ -102,6 +102,18 @@ class SVRPredictor(WindowedPredictor):
     Raises:
         ConfigError: an argument is out of range or of the wrong type.
     """
+
+    _CONFIG_FIELDS = (
+        "engine",
+        "features",
+        "window",
+        "C",
+        "epsilon",
+        "gamma",
+        "tol",
+        "max_samples",
+        "min_samples",
+    )
 
     def __init__(
         self,
@@ -147,11 +159,6 @@ class SVRPredictor(WindowedPredictor):
     # ------------------------------------------------------------------ state
 
     @property
-    def n_inputs(self) -> int:
-        """Inputs seen since the last reset."""
-        return int(self._st.ints[I_N])
-
-    @property
     def n_pairs(self) -> int:
         """Training pairs currently held (at most ``max_samples``)."""
         return self.n_pairs_for(self.n_inputs)
@@ -159,9 +166,6 @@ class SVRPredictor(WindowedPredictor):
     def reset(self) -> None:
         """Forget every input (called at the start of each action)."""
         self._st, self._sc = allocate(self.max_samples, self._dim, self._cap)
-
-    def _history(self) -> NDArray[np.float64]:
-        return self._st.hist[: int(self._st.ints[I_HLEN])]
 
     # ------------------------------------------------------------------ protocol
 
@@ -247,19 +251,6 @@ class SVRPredictor(WindowedPredictor):
 
     # ------------------------------------------------------------------ persistence
 
-    def _config(self) -> dict[str, Any]:
-        return {
-            "engine": self.engine,
-            "features": self.features,
-            "window": self.window,
-            "C": self.C,
-            "epsilon": self.epsilon,
-            "gamma": self.gamma,
-            "tol": self.tol,
-            "max_samples": self.max_samples,
-            "min_samples": self.min_samples,
-        }
-
     def _state_keys(self) -> tuple[str, ...]:
         return _BASE_KEYS + (_WARM_KEYS if self.engine == "fast" else ())
 
@@ -280,11 +271,7 @@ class SVRPredictor(WindowedPredictor):
     def _state(self) -> dict[str, Any]:
         st = self._st
         cached = float(st.fl[F_FORECAST]) if st.ints[I_CACHED] == 1 else None
-        state: dict[str, Any] = {
-            "n_inputs": self.n_inputs,
-            "history": self._history().copy(),
-            "cached_forecast": cached,
-        }
+        state = {**self._history_state(), "cached_forecast": cached}
         if self.engine == "fast":
             npairs = int(st.ints[I_NP])
             state["alpha"] = st.ap[:npairs].copy()
@@ -304,9 +291,7 @@ class SVRPredictor(WindowedPredictor):
         warm_state = self._check_warm_state(state, kept_pairs) if self.engine == "fast" else None
         st, sc = allocate(self.max_samples, self._dim, self._cap)
         if self.engine == "sklearn":
-            st.hist[: hist.shape[0]] = hist
-            st.ints[I_HLEN] = hist.shape[0]
-            st.ints[I_N] = n
+            self._restore_history(st, n, hist)
         else:
             # Replay the kept inputs: pairs and squared distances are deterministic
             # functions of them, computed entry by entry as before.

@@ -157,6 +157,18 @@ def predict(st: State, sc: Scratch, q: Any, npairs: int, gamma: float, rho: floa
     return total - rho
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _second_choice(
+    best: tuple[int, float], j: int, grad_diff: float, quad: float
+) -> tuple[int, float]:
+    """One candidate ``j`` (with ``grad_diff > 0``) for WSS 2's second variable:
+    libsvm's objective decrease ``-grad_diff^2 / quad`` (``TAU`` for a non-positive
+    ``quad``); ``best = (index, decrease)`` so far, ``(-1, inf)`` before any, becomes
+    ``j``'s when its decrease is no larger."""
+    obj = -(grad_diff * grad_diff) / (quad if quad > 0.0 else TAU)
+    return (j, obj) if obj <= best[1] else best
+
+
 @njit(cache=True, error_model="numpy")
 def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tuple[int, int]:
     """libsvm's ``select_working_set`` (WSS 2) while no variable was swapped:
@@ -170,10 +182,7 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
     q_pos = QD[:n]
     q_neg = QD[n:ell]
     gmax = -np.inf
-    gmax2 = -np.inf
     gmax_idx = -1
-    gmin_idx = -1
-    obj_diff_min = np.inf
     for t in range(n):
         if s_pos[t] != UPPER and -g_pos[t] >= gmax:
             gmax = -g_pos[t]
@@ -188,6 +197,8 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
     ci = i if i < n else i - n
     qdi = QD[i]
     row = K[ci]
+    gmax2 = -np.inf
+    best = (-1, np.inf)
     # quad_coef = QD_i + QD_j - 2 y_i Q_ij = QD_i + QD_j - 2 K_ij in both halves (exact signs)
     for j in range(n):
         if s_pos[j] != LOWER:
@@ -196,14 +207,7 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
             if g >= gmax2:
                 gmax2 = g
             if grad_diff > 0.0:
-                quad = qdi + q_pos[j] - 2.0 * row[j]
-                if quad > 0.0:
-                    obj = -(grad_diff * grad_diff) / quad
-                else:
-                    obj = -(grad_diff * grad_diff) / TAU
-                if obj <= obj_diff_min:
-                    gmin_idx = j
-                    obj_diff_min = obj
+                best = _second_choice(best, j, grad_diff, qdi + q_pos[j] - 2.0 * row[j])
     for j in range(n):
         if s_neg[j] != UPPER:
             g = g_neg[j]
@@ -211,17 +215,10 @@ def _select_direct(n: int, G: Any, st: Any, QD: Any, K: Any, tol: float) -> tupl
             if -g >= gmax2:
                 gmax2 = -g
             if grad_diff > 0.0:
-                quad = qdi + q_neg[j] - 2.0 * row[j]
-                if quad > 0.0:
-                    obj = -(grad_diff * grad_diff) / quad
-                else:
-                    obj = -(grad_diff * grad_diff) / TAU
-                if obj <= obj_diff_min:
-                    gmin_idx = j + n
-                    obj_diff_min = obj
-    if gmax + gmax2 < tol or gmin_idx == -1:
+                best = _second_choice(best, j + n, grad_diff, qdi + q_neg[j] - 2.0 * row[j])
+    if gmax + gmax2 < tol or best[0] == -1:
         return -1, -1
-    return gmax_idx, gmin_idx
+    return gmax_idx, best[0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -230,10 +227,7 @@ def _select_general(
 ) -> tuple[int, int]:
     """libsvm's ``select_working_set`` (WSS 2) on a permuted active set."""
     gmax = -np.inf
-    gmax2 = -np.inf
     gmax_idx = -1
-    gmin_idx = -1
-    obj_diff_min = np.inf
     for t in range(active_size):
         if y[t] == 1:
             if st[t] != UPPER and -G[t] >= gmax:
@@ -248,6 +242,8 @@ def _select_general(
     i = gmax_idx
     ii = idx[i]
     qdi = QD[i]
+    gmax2 = -np.inf
+    best = (-1, np.inf)
     for j in range(active_size):
         if y[j] == 1:
             if st[j] != LOWER:
@@ -255,30 +251,16 @@ def _select_general(
                 if G[j] >= gmax2:
                     gmax2 = G[j]
                 if grad_diff > 0.0:
-                    quad = qdi + QD[j] - 2.0 * K[ii, idx[j]]
-                    if quad > 0.0:
-                        obj = -(grad_diff * grad_diff) / quad
-                    else:
-                        obj = -(grad_diff * grad_diff) / TAU
-                    if obj <= obj_diff_min:
-                        gmin_idx = j
-                        obj_diff_min = obj
+                    best = _second_choice(best, j, grad_diff, qdi + QD[j] - 2.0 * K[ii, idx[j]])
         elif st[j] != UPPER:
             grad_diff = gmax - G[j]
             if -G[j] >= gmax2:
                 gmax2 = -G[j]
             if grad_diff > 0.0:
-                quad = qdi + QD[j] - 2.0 * K[ii, idx[j]]
-                if quad > 0.0:
-                    obj = -(grad_diff * grad_diff) / quad
-                else:
-                    obj = -(grad_diff * grad_diff) / TAU
-                if obj <= obj_diff_min:
-                    gmin_idx = j
-                    obj_diff_min = obj
-    if gmax + gmax2 < tol or gmin_idx == -1:
+                best = _second_choice(best, j, grad_diff, qdi + QD[j] - 2.0 * K[ii, idx[j]])
+    if gmax + gmax2 < tol or best[0] == -1:
         return -1, -1
-    return gmax_idx, gmin_idx
+    return gmax_idx, best[0]
 
 
 @njit(cache=True, error_model="numpy")

@@ -6,7 +6,8 @@
   ``maxnum``/``minnum``; numba's ternaries and ``max``/``min`` compile to branches it does
   not recognise.  None of them rounds differently from the branchy form (``vmax``/``vmin``
   return one of their arguments, up to the sign of a zero among equal values).
-* :func:`dot_fma`: a dot product as OpenBLAS's ``ddot`` forms short vectors.
+* :func:`dot_fma`: a dot product as OpenBLAS's ``ddot`` forms short vectors;
+  :func:`dot_plain`: the textbook one (KRR, RLS).
 * :func:`exp_fast` (degree 13, within 2 ulp of the C library) and :func:`exp_poly7`
   (degree 7, relative 7.5e-9): ``exp`` without a library call, so loops of it vectorise.
 * :func:`np_sum`, :func:`np_mean`, :func:`np_var`: NumPy's pairwise summation, bit for bit.
@@ -29,6 +30,7 @@ from numba.extending import intrinsic
 
 __all__ = [
     "dot_fma",
+    "dot_plain",
     "exp_fast",
     "exp_fast_array",
     "exp_poly7",
@@ -67,32 +69,27 @@ def _fma_intrinsic(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
     return sig, codegen
 
 
-@intrinsic
-def _bits_to_float_intrinsic(typingctx: Any, v: Any) -> Any:
-    """Reinterpret the bits of an int64 as a float64."""
-    if not isinstance(v, types.Integer):
-        return None
-    sig = types.float64(v)
+def _bitcast(kind: Any, src: Any, dst: Any, dst_ir: Any) -> Any:
+    """An intrinsic that reinterprets the bits of a ``kind`` value, cast to ``src``, as a
+    ``dst`` (``dst_ir`` in LLVM)."""
 
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        val = context.cast(builder, args[0], signature.args[0], types.int64)
-        return builder.bitcast(val, ir.DoubleType())
+    @intrinsic
+    def impl(typingctx: Any, v: Any) -> Any:
+        if not isinstance(v, kind):
+            return None
+        sig = dst(v)
 
-    return sig, codegen
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            val = context.cast(builder, args[0], signature.args[0], src)
+            return builder.bitcast(val, dst_ir)
+
+        return sig, codegen
+
+    return impl
 
 
-@intrinsic
-def _float_to_bits_intrinsic(typingctx: Any, v: Any) -> Any:
-    """Reinterpret the bits of a float64 as an int64."""
-    if not isinstance(v, types.Float):
-        return None
-    sig = types.int64(v)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        val = context.cast(builder, args[0], signature.args[0], types.float64)
-        return builder.bitcast(val, ir.IntType(64))
-
-    return sig, codegen
+_bits_to_float_intrinsic = _bitcast(types.Integer, types.int64, types.float64, ir.DoubleType())
+_float_to_bits_intrinsic = _bitcast(types.Float, types.float64, types.int64, ir.IntType(64))
 
 
 @njit(cache=True, inline="always")
@@ -104,13 +101,13 @@ def fma(a: float, b: float, c: float) -> float:
 @njit(cache=True, inline="always")
 def _bits_to_float(v: int) -> float:
     """The float64 whose bits are the int64 ``v``."""
-    return _bits_to_float_intrinsic(v)  # type: ignore[call-arg]
+    return _bits_to_float_intrinsic(v)
 
 
 @njit(cache=True, inline="always")
 def float_to_bits(v: float) -> int:
     """The bits of the float64 ``v`` as an int64."""
-    return _float_to_bits_intrinsic(v)  # type: ignore[call-arg]
+    return _float_to_bits_intrinsic(v)
 
 
 def _binary_f64(name: str) -> Any:
@@ -192,6 +189,15 @@ def dot_fma(a: Any, b: Any) -> float:
     return s
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def dot_plain(a: Any, b: Any, n: int) -> float:
+    """``a[0] b[0] + ... + a[n-1] b[n-1]``, added left to right (no fused multiply-add)."""
+    s = 0.0
+    for i in range(n):
+        s += a[i] * b[i]
+    return s
+
+
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01
 _LN2_LO = 1.90821492927058770002e-10
@@ -230,15 +236,7 @@ def exp_fast(x: float) -> float:
     p = fma(p, r, 1.0 / 3628800.0)
     p = fma(p, r, 1.0 / 362880.0)
     p = fma(p, r, 1.0 / 40320.0)
-    p = fma(p, r, 1.0 / 5040.0)
-    p = fma(p, r, 1.0 / 720.0)
-    p = fma(p, r, 1.0 / 120.0)
-    p = fma(p, r, 1.0 / 24.0)
-    p = fma(p, r, 1.0 / 6.0)
-    p = fma(p, r, 0.5)
-    p = fma(p, r, 1.0)
-    p = fma(p, r, 1.0)
-    return p * scale
+    return _taylor_tail(fma(p, r, 1.0 / 5040.0), r) * scale
 
 
 @njit(cache=True, error_model="numpy")
@@ -249,20 +247,26 @@ def exp_fast_array(x: Any, out: Any) -> None:
 
 
 @njit(cache=True, inline="always")
-def exp_poly7(x: float) -> float:
-    """``exp(x)`` to a relative 7.5e-9 on ``[-708, 708]``: range reduction
-    (:func:`exp_reduce`) and a degree-7 Taylor polynomial (remainder at most
-    ``(ln2/2)^8 e^(ln2/2) / 8!``)."""
-    r, scale = exp_reduce(x)
-    p = 1.0 / 5040.0
+def _taylor_tail(p: float, r: float) -> float:
+    """The last seven Horner steps of ``exp``'s Taylor polynomial in ``r``, from ``p``
+    (the coefficient so far of ``r^7``): ``((p r + 1/6!) r + ... + 1) r + 1``, each
+    step one fused multiply-add."""
     p = fma(p, r, 1.0 / 720.0)
     p = fma(p, r, 1.0 / 120.0)
     p = fma(p, r, 1.0 / 24.0)
     p = fma(p, r, 1.0 / 6.0)
     p = fma(p, r, 0.5)
     p = fma(p, r, 1.0)
-    p = fma(p, r, 1.0)
-    return p * scale
+    return fma(p, r, 1.0)
+
+
+@njit(cache=True, inline="always")
+def exp_poly7(x: float) -> float:
+    """``exp(x)`` to a relative 7.5e-9 on ``[-708, 708]``: range reduction
+    (:func:`exp_reduce`) and a degree-7 Taylor polynomial (remainder at most
+    ``(ln2/2)^8 e^(ln2/2) / 8!``)."""
+    r, scale = exp_reduce(x)
+    return _taylor_tail(1.0 / 5040.0, r) * scale
 
 
 @njit(cache=True, error_model="numpy")

@@ -42,49 +42,58 @@ def status(a: float, C: float) -> int:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _clip_gap(lo: float, hi: float, gap: float, C: float) -> tuple[float, float]:
+    """A step's ends on the line ``hi - lo = gap >= 0`` brought into the box: ``lo``
+    below 0 first, then ``hi`` above ``C``, each moving the other along the line."""
+    if lo < 0.0:
+        lo = 0.0
+        hi = gap
+    if hi > C:
+        hi = C
+        lo = C - gap
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clip_sum(a: float, b: float, total: float, C: float) -> tuple[float, float]:
+    """One of libsvm's two clips on the line ``a + b = total``: ``a`` above ``C`` when
+    ``total > C``, else ``b`` below 0, moving the other along the line."""
+    if total > C:
+        if a > C:
+            a = C
+            b = total - C
+    elif b < 0.0:
+        b = 0.0
+        a = total
+    return a, b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def clip_step(
     ai: float, aj: float, gi: float, gj: float, same: bool, quad: float, C: float
 ) -> tuple[float, float]:
     """libsvm's two-variable step on ``(alpha_i, alpha_j)`` with gradients ``gi``, ``gj``
-    and curvature ``quad > 0``, clipped to the box (``same``: ``y_i == y_j``)."""
+    and curvature ``quad > 0``, clipped to the box (``same``: ``y_i == y_j``).
+
+    libsvm's clipping, in its order: for ``y_i != y_j`` (``alpha_i - alpha_j = diff``)
+    the smaller end to 0, then the larger to ``C`` (``C - (-diff)`` is ``C + diff``
+    exactly); for ``y_i == y_j`` two :func:`_clip_sum`, ``(i, j)`` then ``(j, i)``."""
     if not same:
         delta = (-gi - gj) / quad
         diff = ai - aj
         ai += delta
         aj += delta
-        if diff > 0.0:
-            if aj < 0.0:
-                aj = 0.0
-                ai = diff
-        elif ai < 0.0:
-            ai = 0.0
-            aj = -diff
         if diff > 0.0:  # libsvm: diff > C_i - C_j, and C_i = C_j
-            if ai > C:
-                ai = C
-                aj = C - diff
-        elif aj > C:
-            aj = C
-            ai = C + diff
+            aj, ai = _clip_gap(aj, ai, diff, C)
+        else:
+            ai, aj = _clip_gap(ai, aj, -diff, C)
         return ai, aj
     delta = (gi - gj) / quad
     total = ai + aj
     ai -= delta
     aj += delta
-    if total > C:
-        if ai > C:
-            ai = C
-            aj = total - C
-    elif aj < 0.0:
-        aj = 0.0
-        ai = total
-    if total > C:
-        if aj > C:
-            aj = C
-            ai = total - C
-    elif ai < 0.0:
-        ai = 0.0
-        aj = total
+    ai, aj = _clip_sum(ai, aj, total, C)
+    aj, ai = _clip_sum(aj, ai, total, C)
     return ai, aj
 
 

@@ -196,26 +196,15 @@ def _step(n: int, fv: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> 
 
 @njit(cache=True, inline="always")
 def _objectives(
-    c: int,
-    ap: Any,
-    an: Any,
-    gp: Any,
-    fv: Any,
-    R: Any,
-    ci: int,
-    gmax: float,
-    C: float,
-    two_eps: float,
+    a: float, b: float, g: float, inv: float, gmax: float, C: float, two_eps: float
 ) -> tuple[float, float, float, float]:
-    """For pair ``c``: the objective decreases ``-(gd^2) R[ci, c]`` (``R = 1 / quad``)
-    of alpha_c and alpha*_c
+    """For the pair with ``alpha = a``, ``alpha* = b``, ``g = gp + f`` and ``inv = R[ci, c]``
+    (``R = 1 / quad``): the objective decreases ``-(gd^2) inv`` of alpha and alpha*
     (``+inf`` unless in ``I_low`` with ``gd > 0``) and their ``y G`` (``-inf`` unless
     in ``I_low``)."""
-    inv = R[ci, c]  # one reciprocal for both variables
-    g = gp[c] + fv[c]
     h = two_eps - g
-    low_p = ap[c] > 0.0
-    low_n = an[c] < C
+    low_p = a > 0.0
+    low_n = b < C
     gd1 = gmax + g
     gd2 = gmax - h
     o1 = select(low_p & (gd1 > 0.0), -(gd1 * gd1) * inv, np.inf)
@@ -224,7 +213,7 @@ def _objectives(
 
 
 @njit(cache=True, error_model="numpy")
-def _partners(
+def _partner(
     n: int,
     ap: Any,
     an: Any,
@@ -235,40 +224,30 @@ def _partners(
     gmax: float,
     C: float,
     two_eps: float,
-) -> tuple[float, float]:
-    """WSS 2's second variable: the maximum of ``y G`` over ``I_low`` and the smallest
-    objective decrease (loads only: a store would keep LLVM from vectorising)."""
+    tol: float,
+) -> int:
+    """WSS 2's second variable (``c``: alpha_c, ``n + c``: alpha*_c), given the first
+    one's pair ``ci`` and ``-y G`` value ``gmax``; -1 when the maximal violating pair is
+    below ``tol`` (converged).
+
+    A vector reduction (loads only: a store would keep LLVM from vectorising) finds the
+    maximum of ``y G`` over ``I_low`` and the smallest objective decrease; a scan with
+    the same arithmetic then finds the first variable that attains it."""
     m2 = -np.inf
     omin = np.inf
     for c in range(n):
-        o1, o2, y1, y2 = _objectives(c, ap, an, gp, fv, R, ci, gmax, C, two_eps)
+        o1, o2, y1, y2 = _objectives(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
         m2 = vmax(m2, vmax(y1, y2))
         omin = vmin(omin, vmin(o1, o2))
-    return m2, omin
-
-
-@njit(cache=True, error_model="numpy")
-def _find_partner(
-    n: int,
-    ap: Any,
-    an: Any,
-    gp: Any,
-    fv: Any,
-    R: Any,
-    ci: int,
-    gmax: float,
-    C: float,
-    two_eps: float,
-    v: float,
-) -> int:
-    """The first variable whose objective (as :func:`_partners` computes it) is ``v``."""
+    if gmax + m2 < tol or omin == np.inf:
+        return -1
     for c in range(n):
-        o1, o2, _, _ = _objectives(c, ap, an, gp, fv, R, ci, gmax, C, two_eps)
-        if o1 == v:
+        o1, o2, _, _ = _objectives(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
+        if o1 == omin:
             return c
-        if o2 == v:
+        if o2 == omin:
             return c + n
-    return -1
+    return -1  # cannot happen (the scan repeats the reduction's arithmetic); a guard
 
 
 @njit(cache=True, error_model="numpy")
@@ -311,11 +290,8 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
         qdi = qdiag[ci]
         if st.rvalid[ci] == 0:
             _recip_row(st, ci, n)
-        gmax2, omin = _partners(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps)
-        if gmax + gmax2 < tol or omin == np.inf:
-            break
-        j = _find_partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, omin)
-        if j == -1:  # as above
+        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, tol)
+        if j == -1:
             break
         cj = j if j < n else j - n
         it += 1

@@ -16,7 +16,8 @@ forecast overwrites and :class:`Params` the settings.  Protocol (what the pairs 
   pairs are held, a new pair shifts them all by one.
 
 KRR and RLS keep ``hist`` and the first two counters in the same layout and share
-:func:`append_history`.
+:func:`append_history`; KRR forms its pairs with :func:`completes_pair` and
+:func:`store_pair` too.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ __all__ = [
     "State",
     "allocate",
     "append_history",
+    "completes_pair",
     "fallback_mean",
     "fill_toeplitz",
     "is_toeplitz",
@@ -49,6 +51,7 @@ __all__ = [
     "push_history",
     "query_point",
     "scale_gamma",
+    "store_pair",
 ]
 
 I_N = 0  # inputs seen since reset
@@ -220,6 +223,28 @@ def append_history(hist: Any, ints: Any, psi: float) -> None:
     ints[I_N] += 1
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def completes_pair(ints: Any, time_features: bool, window: int) -> bool:
+    """Whether the input about to be appended completes a training pair: every input
+    with time features, else each once ``window`` inputs are held."""
+    return time_features or (ints[I_N] >= window and ints[I_HLEN] >= window)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def store_pair(
+    PX: Any, Py: Any, s: int, hist: Any, ints: Any, psi: float, time_features: bool, window: int
+) -> None:
+    """Row ``s`` of the pairs for the input ``psi`` about to be appended: ``X = [n]``
+    (time features) or the last ``window`` inputs, ``y = psi``."""
+    if time_features:
+        PX[s, 0] = float(ints[I_N])
+    else:
+        hlen = ints[I_HLEN]
+        for d in range(window):
+            PX[s, d] = hist[hlen - window + d]
+    Py[s] = psi
+
+
 @njit(cache=True, error_model="numpy")
 def push(st: State, pr: Params, psi: float) -> None:
     """Append one input; store the training pair it completes and its distance row.
@@ -239,12 +264,9 @@ def push(st: State, pr: Params, psi: float) -> None:
     K = st.K
     ap = st.ap
     an = st.an
-    window = pr.window
     ms = Py.shape[0]
-    n = ints[I_N]
-    hlen = ints[I_HLEN]
     # (hlen >= window holds once n >= window, except while load_state_dict replays)
-    if pr.time_features or (n >= window and hlen >= window):
+    if completes_pair(ints, pr.time_features, pr.window):
         npairs = ints[I_NP]
         if npairs == ms:
             ints[I_FV] = 0  # the newcomer inherits a coefficient: f changes everywhere
@@ -270,12 +292,7 @@ def push(st: State, pr: Params, psi: float) -> None:
             ints[I_NP] = npairs + 1
             ap[s] = 0.0
             an[s] = 0.0
-        if pr.time_features:
-            PX[s, 0] = float(n)
-        else:
-            for d in range(window):
-                PX[s, d] = hist[hlen - window + d]
-        Py[s] = psi
+        store_pair(PX, Py, s, hist, ints, psi, pr.time_features, pr.window)
         xs = PX[s]
         xsq[s] = dot_fma(xs, xs)
         for t in range(s + 1):
