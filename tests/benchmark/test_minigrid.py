@@ -1,0 +1,112 @@
+"""The MiniGrid benchmark's pieces: the noisy-TV tile, the metrics, one tiny unit."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from _support.threads import one_torch_thread  # noqa: F401  (autouse fixture)
+
+pytest.importorskip("minigrid")
+pytest.importorskip("stable_baselines3")
+
+from sgeval.errors import ConfigError
+from sgeval.experiments.bench_minigrid import (
+    MiniGridBenchConfig,
+    MiniGridUnit,
+    NoisyTVTile,
+    episode_metrics,
+    run_minigrid_benchmark,
+    run_minigrid_unit,
+)
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+
+def test_noisy_tv_tile_is_redrawn_every_step_while_in_view() -> None:
+    env = NoisyTVTile(gym.make("MiniGrid-Empty-5x5-v0"), cell=(1, 2))
+    plain = gym.make("MiniGrid-Empty-5x5-v0")
+    obs, _ = env.reset(seed=0)
+    ref, _ = plain.reset(seed=0)
+    where = env.unwrapped.relative_coords(1, 2)
+    assert where is not None  # the agent starts at (1, 1) facing right: (1, 2) is in view
+    seen = {tuple(obs["image"][where])}
+    for _ in range(6):
+        obs, *_ = env.step(6)  # "done": a no-op, the agent stays put
+        ref, *_ = plain.step(6)
+        seen.add(tuple(obs["image"][where]))
+        mask = np.ones(obs["image"].shape[:2], dtype=bool)
+        mask[where] = False
+        np.testing.assert_array_equal(obs["image"][mask], ref["image"][mask])  # only the tile
+    assert len(seen) > 2
+
+
+def test_episode_metrics_known_answers() -> None:
+    ends = [(100, False), (200, False), (300, True), (400, True), (900, True)]
+    out = episode_metrics(ends, frames=1000, threshold=0.6, window=3)
+    assert out == {"success_rate": 1.0, "frames_to_threshold": 400.0, "episodes": 5.0}
+    never = episode_metrics([(100, False)], frames=1000, threshold=0.5, window=5)
+    assert never["frames_to_threshold"] == 1000.0 and never["success_rate"] == 0.0
+
+
+def test_config_validation_names_the_field() -> None:
+    with pytest.raises(ConfigError, match="arms"):
+        MiniGridBenchConfig(arms=("sge",))
+    with pytest.raises(ConfigError, match="frames"):
+        MiniGridBenchConfig(frames=10)
+
+
+def _tiny(**changes: object) -> MiniGridBenchConfig:
+    return MiniGridBenchConfig.smoke(frames=256, n_envs=2, n_steps=64, **changes)
+
+
+@pytest.mark.parametrize("arm", ["count", "sge-proposed"])
+def test_one_tiny_unit_runs(arm: str) -> None:
+    cfg = _tiny()
+    out = run_minigrid_unit(MiniGridUnit(cfg, "doorkey-tv", arm, 0))
+    metrics = out.meta["metrics"]
+    assert 0.0 <= metrics["success_rate"] <= 1.0
+    assert 0 < metrics["frames_to_threshold"] <= 256
+    frames = out.tables["episodes"]["frame"]
+    assert len(frames) == metrics["episodes"] and np.all(np.diff(frames) >= 0)
+
+
+def test_same_seed_same_unit() -> None:
+    unit = MiniGridUnit(_tiny(), "doorkey", "count", 3)
+    a, b = run_minigrid_unit(unit), run_minigrid_unit(unit)
+    for col in ("frame", "success"):
+        np.testing.assert_array_equal(a.tables["episodes"][col], b.tables["episodes"][col])
+    assert a.meta["metrics"] == b.meta["metrics"]
+
+
+def test_benchmark_folder_resumes_and_refuses_another_config(tmp_path: Path) -> None:
+    cfg = _tiny(arms=("none",), envs=("doorkey",))
+    first = run_minigrid_benchmark(cfg, tmp_path, progress=False)
+    assert (first["n_run"], first["n_skipped"]) == (2, 0)
+    files = sorted(p.name for p in (tmp_path / "units").iterdir())
+    assert files == ["minigrid_doorkey_none_seed0.npz", "minigrid_doorkey_none_seed1.npz"]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [b["unit_id"] for b in summary["built_from"]] == [f[:-4] for f in files]
+    per_seed = summary["minigrid"]["doorkey"]["none"]["success_rate"]["per_seed"]
+    assert per_seed == [u["success_rate"] for u in first["units"]]
+    (tmp_path / "units" / files[1]).unlink()  # a killed run: one unit missing
+    again = run_minigrid_benchmark(cfg, tmp_path, progress=False)
+    assert (again["n_run"], again["n_skipped"]) == (1, 1)
+    assert again["summary"] == first["summary"]
+    sessions = json.loads((tmp_path / "config.json").read_text())["sessions"]
+    assert len(sessions) == 2
+    with pytest.raises(ConfigError, match="frames"):
+        run_minigrid_benchmark(replace(cfg, frames=512), tmp_path, progress=False)
+
+
+def test_benchmark_rejects_bad_arguments_before_writing(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="jobs"):
+        run_minigrid_benchmark(_tiny(), tmp_path / "a", jobs=0)
+    with pytest.raises(ConfigError, match="cfg"):
+        run_minigrid_benchmark({"frames": 1}, tmp_path / "b")  # type: ignore[arg-type]
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
