@@ -50,6 +50,7 @@ __all__ = [
     "MappingOf",
     "Options",
     "Satisfies",
+    "SeedRange",
     "TupleOf",
     "check_constraints",
     "field_doc",
@@ -527,3 +528,27 @@ def plain_doc(text: str) -> str:
     """``text`` without reST markup (roles and double backquotes), for plain-text help."""
     text = re.sub(r":[a-z]+:`~?([^`]+)`", lambda m: m.group(1).rsplit(".", 1)[-1], text)
     return text.replace("``", "")
+
+
+@dataclasses.dataclass(frozen=True)
+class SeedRange(ConfigBase):
+    """Fields of a run over the consecutive seeds ``seed0, ..., seed0 + seeds - 1``
+    (a base: subclasses redeclare ``seeds`` with their own default and bound)."""
+
+    _parameter_constraints: ClassVar[Constraints] = {
+        "seed0": [Interval(int, 0, None)],
+        "seeds": [Interval(int, 1, None)],
+    }
+
+    seed0: int = setting(
+        0,
+        "First seed (>= 0); the seeds are ``seed0, ..., seed0 + seeds - 1``.",
+        flag="seed",
+        aliases=("seed0",),
+    )
+    seeds: int = setting(1, "Number of seeds, >= 1.")
+
+    @property
+    def seed_list(self) -> tuple[int, ...]:
+        """``(seed0, ..., seed0 + seeds - 1)``."""
+        return tuple(range(self.seed0, self.seed0 + self.seeds))

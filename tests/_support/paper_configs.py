@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sgeval.experiments import Table5Config, Table9Config
+from sgeval.paper import Table5Config, Table9Config
 
 #: A 5 x 7 grid: S, a medium corridor, G; the bottom corridor is large vibration.
 TINY_A = ("#######", "#SmmmG#", "#s###s#", "#lllll#", "#######")

@@ -245,8 +245,8 @@ def test_agent_defaults_and_checks_come_from_the_config() -> None:
 
 def test_every_caller_reuses_the_one_config() -> None:
     from sgeval.agents import QLearningConfig
-    from sgeval.experiments import Table9Config
-    from sgeval.experiments.bench import NoisyTVConfig, VibrationGridBenchConfig
+    from sgeval.benchmark import NoisyTVConfig, VibrationGridBenchConfig
+    from sgeval.paper import Table9Config
 
     own = QLearningConfig.parameter_constraints()
     for cls in (Table9Config, NoisyTVConfig, VibrationGridBenchConfig):

@@ -25,8 +25,8 @@ from sgeval.audit.cells import ep_points
 from sgeval.cli.main import main
 from sgeval.errors import ConfigError
 from sgeval.evaluators import PreviousConstants, ProposedConstants, PrototypeConstants
-from sgeval.experiments.paper import PAPER_RESULTS
-from sgeval.experiments.readings import describe_register
+from sgeval.paper.published import PAPER_RESULTS
+from sgeval.paper.readings import describe_register
 
 PAPER = PAPER_RESULTS["table5"]
 CONSTANTS = {

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sgeval.benchmark import VibrationGridBenchConfig, load_benchmark, run_benchmark
 from sgeval.cli import main
 from sgeval.errors import ConfigError
-from sgeval.experiments.bench import VibrationGridBenchConfig, load_benchmark, run_benchmark
 
 CFG = VibrationGridBenchConfig(
     methods=("none", "count"), seeds=2, trials=3, switch_after=2, max_steps=12

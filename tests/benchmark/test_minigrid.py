@@ -15,15 +15,16 @@ from _support.threads import one_torch_thread  # noqa: F401  (autouse fixture)
 pytest.importorskip("minigrid")
 pytest.importorskip("stable_baselines3")
 
-from sgeval.errors import ConfigError
-from sgeval.experiments.bench_minigrid import (
+from sgeval.benchmark import load_benchmark, run_benchmark
+from sgeval.benchmark.minigrid import (
     MiniGridBenchConfig,
     MiniGridUnit,
     NoisyTVTile,
     episode_metrics,
-    run_minigrid_benchmark,
     run_minigrid_unit,
 )
+from sgeval.cli import main
+from sgeval.errors import ConfigError
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
@@ -84,29 +85,34 @@ def test_same_seed_same_unit() -> None:
     assert a.meta["metrics"] == b.meta["metrics"]
 
 
-def test_benchmark_folder_resumes_and_refuses_another_config(tmp_path: Path) -> None:
+def test_benchmark_folder_resumes_and_refuses_another_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cfg = _tiny(arms=("none",), envs=("doorkey",))
-    first = run_minigrid_benchmark(cfg, tmp_path, progress=False)
-    assert (first["n_run"], first["n_skipped"]) == (2, 0)
+    first = run_benchmark(cfg, tmp_path, progress=False)
+    assert (first.n_run, first.n_skipped) == (2, 0)
     files = sorted(p.name for p in (tmp_path / "units").iterdir())
     assert files == ["minigrid_doorkey_none_seed0.npz", "minigrid_doorkey_none_seed1.npz"]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [b["unit_id"] for b in summary["built_from"]] == [f[:-4] for f in files]
     per_seed = summary["minigrid"]["doorkey"]["none"]["success_rate"]["per_seed"]
-    assert per_seed == [u["success_rate"] for u in first["units"]]
+    assert per_seed == [r.meta["metrics"]["success_rate"] for r in first.results]
+    assert load_benchmark(tmp_path).summary == first.summary == summary
     (tmp_path / "units" / files[1]).unlink()  # a killed run: one unit missing
-    again = run_minigrid_benchmark(cfg, tmp_path, progress=False)
-    assert (again["n_run"], again["n_skipped"]) == (1, 1)
-    assert again["summary"] == first["summary"]
+    again = run_benchmark(cfg, tmp_path, progress=False)
+    assert (again.n_run, again.n_skipped) == (1, 1)
+    assert again.summary == first.summary
     sessions = json.loads((tmp_path / "config.json").read_text())["sessions"]
     assert len(sessions) == 2
+    assert main(["report", str(tmp_path)]) == 0  # redrawn from the checked unit files
+    assert "doorkey" in capsys.readouterr().out
     with pytest.raises(ConfigError, match="frames"):
-        run_minigrid_benchmark(replace(cfg, frames=512), tmp_path, progress=False)
+        run_benchmark(replace(cfg, frames=512), tmp_path, progress=False)
 
 
 def test_benchmark_rejects_bad_arguments_before_writing(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="jobs"):
-        run_minigrid_benchmark(_tiny(), tmp_path / "a", jobs=0)
-    with pytest.raises(ConfigError, match="cfg"):
-        run_minigrid_benchmark({"frames": 1}, tmp_path / "b")  # type: ignore[arg-type]
+        run_benchmark(_tiny(), tmp_path / "a", jobs=0)
+    with pytest.raises(ConfigError, match="config"):
+        run_benchmark({"frames": 1}, tmp_path / "b")  # type: ignore[arg-type]
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

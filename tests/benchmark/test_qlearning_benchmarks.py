@@ -1,4 +1,4 @@
-"""Tests of the noisy-TV benchmark runner (sgeval.experiments.bench*)."""
+"""Tests of the noisy-TV benchmark runner (sgeval.benchmark.run*)."""
 
 from __future__ import annotations
 
@@ -16,11 +16,7 @@ from gymnasium import spaces
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sgeval.cli.bench import add_bench_parser, bench_config_from_args, run_bench_command
-from sgeval.errors import ConfigError, InputError
-from sgeval.experiments.bench import (
-    ALL_METHODS,
-    METRICS,
+from sgeval.benchmark import (
     BenchUnit,
     NoisyTVConfig,
     VibrationGridBenchConfig,
@@ -30,8 +26,11 @@ from sgeval.experiments.bench import (
     run_benchmark,
     summarize_bench,
 )
-from sgeval.experiments.bench_loop import unit_seeds
-from sgeval.experiments.bench_stats import mean_ci, summarize_metrics
+from sgeval.benchmark.config import ALL_METHODS, METRICS
+from sgeval.benchmark.loop import bench_seeds
+from sgeval.benchmark.stats import mean_ci, summarize_metrics
+from sgeval.cli.bench import add_bench_parser, bench_config_from_args, run_bench_command
+from sgeval.errors import ConfigError, InputError
 
 
 def tiny_tv(**changes: Any) -> NoisyTVConfig:
@@ -192,10 +191,10 @@ def test_units_are_in_canonical_order() -> None:
 
 
 def test_unit_seeds_extend_the_reproduction_runners_seeds() -> None:
-    from sgeval.experiments.units import unit_seeds as runner_seeds
+    from sgeval.paper.units import unit_seeds as runner_seeds
 
     for seed in (0, 7):
-        mine = unit_seeds(seed)
+        mine = bench_seeds(seed)
         assert (mine.env, mine.agent) == runner_seeds(seed)
         assert mine.module not in (mine.env, mine.agent)
 
@@ -233,7 +232,7 @@ def test_methods_run_on_vibration_grid(method: str) -> None:
 
 def test_sge_on_the_grid_matches_the_reproduction_runner() -> None:
     # Same seeds, same env, same agent, r = r_task + R: the same trials as Table 9's runner.
-    from sgeval.experiments import Table9Config, make_units, run_unit
+    from sgeval.paper import Table9Config, make_units, run_unit
 
     c9 = Table9Config(methods=("proposed",), seeds=1, trials=3, switch_after=2, max_steps=15)
     ref = run_unit(make_units(c9)[0]).tables["trials"]
@@ -289,7 +288,7 @@ def test_changing_a_field_changes_the_run(method: str, changes: dict[str, Any]) 
 
 def test_engine_reaches_the_sge_predictor() -> None:
     # Running the fast engine would only add its compile time; check where it goes.
-    from sgeval.experiments.bench_loop import make_module
+    from sgeval.benchmark.loop import make_module
 
     for engine in ("exact", "fast"):
         params = tiny_tv(engine=engine).unit_params("sge-proposed", 0)

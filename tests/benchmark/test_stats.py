@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sgeval.benchmark.stats import METRIC_BOUNDS, bounded_ci, summarize_metrics
 from sgeval.errors import InputError
-from sgeval.experiments.bench_stats import METRIC_BOUNDS, bounded_ci, summarize_metrics
 
 
 def test_bounded_ci_known_answer_for_binary_values() -> None:

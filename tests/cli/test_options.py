@@ -16,6 +16,8 @@ import pytest
 
 from sgeval._config import field_doc, field_flag, plain_doc
 from sgeval.agents import QLearningConfig
+from sgeval.benchmark import NoisyTVConfig, VibrationGridBenchConfig
+from sgeval.benchmark.minigrid import MiniGridBenchConfig
 from sgeval.cli import build_parser, main
 from sgeval.cli.bench import bench_config_from_args, minigrid_config_from_args
 from sgeval.cli.main import experiment_config_from_args, sweep_config_from_args
@@ -27,9 +29,7 @@ from sgeval.cli.options import (
     config_changes,
     resolve_jobs,
 )
-from sgeval.experiments import SweepConfig, Table5Config, Table9Config, with_readings
-from sgeval.experiments.bench import NoisyTVConfig, VibrationGridBenchConfig
-from sgeval.experiments.bench_minigrid import MiniGridBenchConfig
+from sgeval.paper import SweepConfig, Table5Config, Table9Config, with_readings
 
 
 def _parse(line: str) -> argparse.Namespace:
@@ -263,15 +263,16 @@ def test_report_redraws_a_benchmark_folder(
     assert (tmp_path / "report.md").exists() and "report.md" in capsys.readouterr().out
 
 
-def test_report_prints_a_minigrid_summary(
+def test_report_of_an_unfinished_minigrid_folder_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     header = {"experiment": "minigrid", "config": MiniGridBenchConfig().to_dict()}
     (tmp_path / "config.json").write_text(json.dumps(header))
-    assert main(["report", str(tmp_path)]) == 2  # no summary yet: one line, no traceback
+    assert main(["report", str(tmp_path)]) == 2  # no unit yet: one line, no traceback
     assert "unfinished" in capsys.readouterr().err
+    # a summary.json alone is not trusted: the report reads and checks the unit files
     cell = {"mean": 0.5, "ci95": [0.1, 0.9], "per_seed": [0.4, 0.6]}
     summary = {"minigrid": {"doorkey": {"none": {"success_rate": cell}}}, "built_from": []}
     (tmp_path / "summary.json").write_text(json.dumps(summary))
-    assert main(["report", str(tmp_path)]) == 0
-    assert "doorkey" in capsys.readouterr().out
+    assert main(["report", str(tmp_path)]) == 2
+    assert "unfinished" in capsys.readouterr().err

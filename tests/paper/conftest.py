@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from _support.experiments import tiny5, tiny9
-from sgeval.experiments import Table5Config, Table9Config
+from _support.paper_configs import tiny5, tiny9
+from sgeval.paper import Table5Config, Table9Config
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The pre-registered Table 9 claim tests (sgeval.experiments.claims)."""
+"""The pre-registered Table 9 claim tests (sgeval.paper.claims)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _support.experiments import tiny9
+from _support.paper_configs import tiny9
 from sgeval.errors import ConfigError
-from sgeval.experiments import run_experiment
-from sgeval.experiments.claims import (
+from sgeval.paper import run_experiment
+from sgeval.paper.claims import (
     CONVERGED,
     NEVER_CONVERGED,
     claim_tests,

@@ -8,9 +8,9 @@ from typing import Any
 
 import pytest
 
-from _support.experiments import TINY_A, TINY_B, tiny5, tiny9
+from _support.paper_configs import TINY_A, TINY_B, tiny5, tiny9
 from sgeval.errors import ConfigError
-from sgeval.experiments import (
+from sgeval.paper import (
     OPTION_REGISTER,
     READINGS,
     SweepConfig,
@@ -320,8 +320,8 @@ def test_check_constraints_picks_the_message_of_the_rule_that_claims_the_value()
 
 def _config_classes() -> list[type[ConfigBase]]:
     from sgeval.agents import QLearningConfig
-    from sgeval.experiments.bench import NoisyTVConfig, VibrationGridBenchConfig
-    from sgeval.experiments.bench_minigrid import MiniGridBenchConfig
+    from sgeval.benchmark import NoisyTVConfig, VibrationGridBenchConfig
+    from sgeval.benchmark.minigrid import MiniGridBenchConfig
 
     return [
         QLearningConfig,
@@ -362,7 +362,7 @@ def test_a_run_folders_config_dict_is_unchanged() -> None:
     rebuilds to the same dict and hash, so the folder still resumes."""
     from pathlib import Path
 
-    from sgeval.experiments.store import config_hash
+    from sgeval.runs.store import config_hash
 
     root = Path(__file__).resolve().parents[2]
     path = root / "studies/table9_family/family/A14-per-action/default/config.json"

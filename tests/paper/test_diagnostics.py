@@ -1,4 +1,4 @@
-"""Table 9 diagnostics and the switch counterfactuals (sgeval.experiments.diagnostics)."""
+"""Table 9 diagnostics and the switch counterfactuals (sgeval.paper.diagnostics)."""
 
 from __future__ import annotations
 
@@ -8,20 +8,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _support.experiments import TINY_A, TINY_B, tiny9
+from _support.paper_configs import TINY_A, TINY_B, tiny9
 from sgeval.agents import QLearningAgent
 from sgeval.cli.main import main
 from sgeval.envs.layouts import ACTION_DELTAS, GRID_LAYOUT_A, GRID_LAYOUT_B, as_layout
 from sgeval.errors import ConfigError
-from sgeval.experiments import Table9Config, load_experiment, run_experiment
-from sgeval.experiments.diagnostics import (
+from sgeval.paper import Table9Config, load_experiment, run_experiment
+from sgeval.paper.diagnostics import (
     ChangedMove,
     apply_switch_counterfactuals,
     changed_moves,
     snapshot_trials,
 )
-from sgeval.experiments.report import write_report
-from sgeval.experiments.units import make_units, run_unit
+from sgeval.paper.report import write_report
+from sgeval.paper.units import make_units, run_unit
 
 
 def _pair(a: tuple[str, ...], b: tuple[str, ...]):  # type: ignore[no-untyped-def]

@@ -10,11 +10,11 @@ import pytest
 from sgeval.cli import main
 from sgeval.envs.layouts import GRID_LAYOUT_A, GRID_LAYOUT_B, generate_dynamic_pair
 from sgeval.errors import ConfigError
-from sgeval.experiments import SweepConfig, Table5Config, Table9Config, with_readings
-from sgeval.experiments.config import config_from_dict
-from sgeval.experiments.readings import AXES, canonical_reading, describe_register
-from sgeval.experiments.tables import sweep_markdown, sweep_rows
-from sgeval.experiments.units import make_grid, make_units
+from sgeval.paper import SweepConfig, Table5Config, Table9Config, with_readings
+from sgeval.paper.config import config_from_dict
+from sgeval.paper.readings import AXES, canonical_reading, describe_register
+from sgeval.paper.tables import sweep_markdown, sweep_rows
+from sgeval.paper.units import make_grid, make_units
 
 TINY = [
     "--trials", "2", "--switch-after", "1", "--seeds", "1", "--max-steps", "20",

@@ -9,16 +9,16 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from _support.experiments import tiny5, tiny9
+from _support.paper_configs import tiny5, tiny9
 from sgeval.errors import ConfigError
-from sgeval.experiments import PAPER_RESULTS, SweepConfig, run_experiment
-from sgeval.experiments.report import (
+from sgeval.paper import PAPER_RESULTS, SweepConfig, run_experiment
+from sgeval.paper.report import (
     moving_average,
     plot_actions_per_trial,
     plot_prediction_error,
     write_report,
 )
-from sgeval.experiments.tables import markdown_table, table5_markdown, table9_markdown
+from sgeval.paper.tables import markdown_table, table5_markdown, table9_markdown
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -102,7 +102,7 @@ def test_side_by_side_tables() -> None:
 def test_routes_figure_has_a_legend_of_the_zones(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from sgeval.experiments import report
+    from sgeval.paper import report
 
     res = run_experiment(tiny9(), tmp_path, progress=False)
     figures: list[object] = []

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from _support.experiments import tiny5, tiny9
-from sgeval.experiments import Table5Config, Table9Config, run_experiment
-from sgeval.experiments.report import departures, write_report
+from _support.paper_configs import tiny5, tiny9
+from sgeval.paper import Table5Config, Table9Config, run_experiment
+from sgeval.paper.report import departures, write_report
 
 
 def test_the_paper_s_own_settings_depart_from_nothing() -> None:

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _support.experiments import tiny5, tiny9
+from _support.paper_configs import tiny5, tiny9
 from sgeval.errors import ConfigError
-from sgeval.experiments import (
+from sgeval.paper import (
     SweepConfig,
     Table5Config,
     Table9Config,
@@ -52,8 +52,8 @@ def test_jobs_1_and_2_identical(tmp_path: Path, cfg5: Table5Config, cfg9: Table9
 def test_summary_schema_table9(tmp_path: Path, cfg9: Table9Config) -> None:
     res = run_experiment(cfg9, tmp_path, progress=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary == res.summary  # the whole file, built_from included
     assert [b["unit_id"] for b in summary.pop("built_from")] == [u.unit_id for u in res.units]
-    assert summary == res.summary
     assert list(summary) == ["table9"]
     assert list(summary["table9"]) == list(cfg9.methods)
     for method, s in summary["table9"].items():
@@ -190,7 +190,7 @@ def test_unavailable_predictor_fails_before_running(
 
 _CHILD = """
 import json, sys
-from sgeval.experiments import Table9Config, run_experiment
+from sgeval.paper import Table9Config, run_experiment
 cfg = Table9Config.from_dict(json.loads(sys.argv[1]))
 run_experiment(cfg, sys.argv[2], jobs=int(sys.argv[3]), progress=False)
 """

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from _support.experiments import tiny9
-from sgeval.experiments import PAPER_RESULTS, SweepConfig, run_experiment
-from sgeval.experiments.tables import sweep_paper_rows
+from _support.paper_configs import tiny9
+from sgeval.paper import PAPER_RESULTS, SweepConfig, run_experiment
+from sgeval.paper.tables import sweep_paper_rows
 
 
 def _point(label: str, experiment: str, stats: dict) -> dict:

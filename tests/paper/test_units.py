@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _support.experiments import TINY_A, tiny5, tiny9
+from _support.paper_configs import TINY_A, tiny5, tiny9
 from sgeval.agents import QLearningAgent
 from sgeval.envs.layouts import parse_layout
 from sgeval.errors import ConfigError
-from sgeval.experiments import (
+from sgeval.paper import (
     SweepConfig,
     Table5Config,
     Table9Config,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sgeval.experiments import Table5Config, run_experiment
+from sgeval.paper import Table5Config, run_experiment
 
 
 def test_fast_engine_table5_within_1e4_of_exact(tmp_path: Path) -> None:

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from _support.experiments import tiny9
+from _support.paper_configs import tiny9
 from sgeval.cli import main
-from sgeval.experiments import load_experiment, run_experiment
-from sgeval.experiments.diagnostics import plot_q_traces
-from sgeval.experiments.report import write_report
-from sgeval.experiments.store import save_figure
+from sgeval.paper import load_experiment, run_experiment
+from sgeval.paper.diagnostics import plot_q_traces
+from sgeval.paper.report import write_report
+from sgeval.runs.store import save_figure
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="needs /proc")
 

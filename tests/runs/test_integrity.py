@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _support.experiments import tiny9
+from _support.paper_configs import tiny9
 from sgeval.cli import main
 from sgeval.errors import ConfigError
-from sgeval.experiments import load_experiment, run_experiment
+from sgeval.paper import load_experiment, run_experiment
 
 CFG = tiny9(seeds=1)  # 3 units (one per method), well under a second each
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _support.experiments import tiny9
-from sgeval.experiments import run_experiment
-from sgeval.experiments.progress import PROGRESS_PREFIX, ProgressFile, read_progress, trial_bar
-from sgeval.experiments.store import sweep_temporaries
+from _support.paper_configs import tiny9
+from sgeval.paper import run_experiment
+from sgeval.runs.progress import PROGRESS_PREFIX, ProgressFile, read_progress, trial_bar
+from sgeval.runs.store import sweep_temporaries
 
 
 def test_progress_file_records_throttles_and_reads_back(tmp_path: Path) -> None:

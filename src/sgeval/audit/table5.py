@@ -56,7 +56,7 @@ from sgeval.evaluators.constants import (
     PrototypeConstants,
     apply_reading,
 )
-from sgeval.experiments.paper import PAPER_RESULTS
+from sgeval.paper.published import PAPER_RESULTS
 
 __all__ = [
     "ASSUMPTIONS",

@@ -41,8 +41,8 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
         The ``bench`` parser (its namespace has ``command == "bench"`` and
         ``benchmark`` in ``("noisy-tv", "vibration-grid", "minigrid")``).
     """
-    from sgeval.experiments.bench import BENCH_CONFIGS
-    from sgeval.experiments.bench_minigrid import MiniGridBenchConfig
+    from sgeval.benchmark.config import BENCH_CONFIGS
+    from sgeval.benchmark.minigrid import MiniGridBenchConfig
 
     bench = subparsers.add_parser(
         "bench", help="the noisy-TV benchmark: SGE against ICM, RND and counts"
@@ -69,7 +69,7 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
 def bench_config_from_args(args: argparse.Namespace) -> Any:
     """The config an ``sgeval bench noisy-tv|vibration-grid ...`` command line describes
     (the quick variant first when ``--quick``, then every option given)."""
-    from sgeval.experiments.bench import BENCH_CONFIGS
+    from sgeval.benchmark.config import BENCH_CONFIGS
 
     cls = BENCH_CONFIGS[BENCH_COMMANDS[args.benchmark]]
     changes = config_changes(cls, args)
@@ -79,22 +79,25 @@ def bench_config_from_args(args: argparse.Namespace) -> Any:
 def minigrid_config_from_args(args: argparse.Namespace) -> Any:
     """The config an ``sgeval bench minigrid ...`` command line describes (the smoke
     budget first when ``--smoke``, then every option given)."""
-    from sgeval.experiments.bench_minigrid import MiniGridBenchConfig
+    from sgeval.benchmark.minigrid import MiniGridBenchConfig
 
     changes = config_changes(MiniGridBenchConfig, args)
     return MiniGridBenchConfig.smoke(**changes) if args.smoke else MiniGridBenchConfig(**changes)
 
 
 def _format_summary(summary: Mapping[str, Any]) -> str:
-    from sgeval.experiments.bench_report import summary_markdown
+    from sgeval.benchmark.report import summary_markdown
 
     ((kind, table),) = ((k, v) for k, v in summary.items() if k != "built_from")
     return summary_markdown(kind, table)
 
 
 def print_bench_result(result: Any) -> None:
-    """The summary table, the unit counts and the files of a noisy-TV or grid run."""
-    print(_format_summary(result.summary))
+    """The summary table, the unit counts and the files of a benchmark run."""
+    if result.kind == "minigrid":
+        print_minigrid_summary(result.summary["minigrid"])
+    else:
+        print(_format_summary(result.summary))
     print(
         f"{len(result.units)} units ({result.n_skipped} already finished, {result.n_run} run) "
         f"in {result.wall_time_s:.1f} s"
@@ -112,38 +115,22 @@ def print_minigrid_summary(summary: Mapping[str, Any]) -> None:
             print(f"{env_name:11s} {arm:13s} {cells}")
 
 
-def _run_minigrid(args: argparse.Namespace) -> int:
-    from sgeval.experiments.bench_minigrid import make_minigrid_units, run_minigrid_benchmark
-
-    cfg = minigrid_config_from_args(args)
-    result = run_minigrid_benchmark(
-        cfg,
-        args.out,
-        jobs=resolve_jobs(args.jobs, len(make_minigrid_units(cfg))),
-        progress=not args.no_progress,
-        allow_code_change=args.allow_code_change,
-    )
-    print_minigrid_summary(result["summary"])
-    print(
-        f"{len(result['units'])} units ({result['n_skipped']} already finished, "
-        f"{result['n_run']} run) in {result['wall_time_s']:.1f} s; folder: {args.out}"
-    )
-    return 0
-
-
 def run_bench_command(args: argparse.Namespace) -> int:
     """Run what :func:`add_bench_parser` parsed; returns the exit status (2 on a
     configuration error, printed as one line)."""
-    from sgeval.experiments.bench import make_bench_units, run_benchmark
+    from sgeval.benchmark.run import make_bench_units, run_benchmark
 
     try:
         if args.benchmark == "minigrid":
-            return _run_minigrid(args)
-        cfg = bench_config_from_args(args)
+            cfg: Any = minigrid_config_from_args(args)
+        else:
+            cfg = bench_config_from_args(args)
         result = run_benchmark(
             cfg,
             args.out,
             jobs=resolve_jobs(args.jobs, len(make_bench_units(cfg))),
+            backend=args.backend,
+            address=args.address,
             progress=not args.no_progress,
             allow_code_change=args.allow_code_change,
         )

@@ -63,8 +63,8 @@ def _grid_item(text: str) -> tuple[str, tuple[str, ...]]:
 
 def _reading_token(text: str) -> dict[str, str]:
     """A preset name (``sgeval readings``) or one ``ID=NAME`` reading."""
-    from sgeval.experiments import resolve_preset
-    from sgeval.experiments.readings import canonical_reading
+    from sgeval.paper import resolve_preset
+    from sgeval.paper.readings import canonical_reading
 
     rid, sep, name = text.partition("=")
     try:
@@ -77,7 +77,7 @@ def _reading_token(text: str) -> dict[str, str]:
 
 def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None, quick: bool) -> None:
     """Options of the reproduce and sweep commands (``experiment`` None: both tables)."""
-    from sgeval.experiments import Table5Config, Table9Config
+    from sgeval.paper import Table5Config, Table9Config
 
     add_run_flags(p, quick="the quick variant (a few minutes on 2 cores)" if quick else None)
     p.add_argument(
@@ -88,8 +88,6 @@ def _add_run_options(p: argparse.ArgumentParser, *, experiment: str | None, quic
         help="register readings: a named preset (default literal) or ID=NAME items, "
         "applied in order (see `sgeval readings`)",
     )
-    p.add_argument("--backend", choices=("local", "ray"), default="local", help="where units run")
-    p.add_argument("--address", help="Ray cluster address (with --backend ray)")
     added: set[str] = set()
     if experiment in (None, "table9"):
         g = p.add_argument_group(
@@ -154,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     sw = sub.add_parser("sweep", help="a grid of register readings x methods x seeds")
-    from sgeval.experiments import SweepConfig
+    from sgeval.paper import SweepConfig
 
     add_config_options(
         sw,
@@ -202,7 +200,7 @@ def experiment_config_from_args(experiment: str, args: argparse.Namespace) -> An
     """The Table 5 or Table 9 config the command line describes: the quick variant
     first when ``--quick`` (or ``reproduce quick``), then every flag given, then the
     ``--reading`` items."""
-    from sgeval.experiments import Table5Config, Table9Config, with_readings
+    from sgeval.paper import Table5Config, Table9Config, with_readings
 
     cls: Any = Table5Config if experiment == "table5" else Table9Config
     quick = args.target == "quick" if args.command == "reproduce" else False
@@ -220,8 +218,8 @@ def experiment_config_from_args(experiment: str, args: argparse.Namespace) -> An
 
 
 def _run(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
-    from sgeval.experiments import run_experiment
-    from sgeval.experiments.units import make_units
+    from sgeval.paper import run_experiment
+    from sgeval.paper.units import make_units
 
     return run_experiment(
         cfg,
@@ -248,7 +246,7 @@ def _check_switch(cfg: Any, args: argparse.Namespace) -> None:
 
 
 def _print_result(result: Any, files: dict[str, Path], args: argparse.Namespace) -> None:
-    from sgeval.experiments.tables import (
+    from sgeval.paper.tables import (
         sweep_markdown,
         sweep_rows,
         table5_markdown,
@@ -285,7 +283,7 @@ def _print_result(result: Any, files: dict[str, Path], args: argparse.Namespace)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from sgeval.experiments.report import write_report
+    from sgeval.paper.report import write_report
 
     targets = ["table5", "table9"] if args.target == "quick" else [args.target]
     for target in targets:
@@ -308,7 +306,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def sweep_config_from_args(args: argparse.Namespace) -> Any:
     """The sweep config of an ``sgeval sweep`` command line."""
-    from sgeval.experiments import SweepConfig
+    from sgeval.paper import SweepConfig
 
     base = experiment_config_from_args(args.experiment, args)
     _check_switch(base, args)
@@ -318,7 +316,7 @@ def sweep_config_from_args(args: argparse.Namespace) -> Any:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from sgeval.experiments.report import write_report
+    from sgeval.paper.report import write_report
 
     cfg = sweep_config_from_args(args)
     result = _run(cfg, args.out, args)
@@ -328,14 +326,14 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from sgeval.experiments import load_experiment
-    from sgeval.experiments.report import write_report
-    from sgeval.experiments.store import read_config_json
+    from sgeval.paper import load_experiment
+    from sgeval.paper.report import write_report
+    from sgeval.runs.store import read_config_json
 
     kind = read_config_json(args.folder)["experiment"]
     if kind in ("noisy_tv", "vibration_grid"):
-        from sgeval.experiments.bench import load_benchmark
-        from sgeval.experiments.bench_report import write_bench_report
+        from sgeval.benchmark.report import write_bench_report
+        from sgeval.benchmark.run import load_benchmark
 
         files = write_bench_report(load_benchmark(args.folder))
     elif kind == "minigrid":
@@ -350,21 +348,12 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _report_minigrid(folder: Path) -> int:
-    """A MiniGrid folder has no plots: print its summary (checked as a resume checks it)."""
-    import json
-
+    """A MiniGrid folder has no plots: print its summary, from its unit files (checked as
+    a resume checks them)."""
+    from sgeval.benchmark.run import load_benchmark
     from sgeval.cli.bench import print_minigrid_summary
 
-    try:
-        summary = json.loads((folder / "summary.json").read_text())["minigrid"]
-    except FileNotFoundError:
-        raise ConfigError(
-            f"folder {str(folder)!r} has no summary.json: the MiniGrid run is unfinished; "
-            "run its command again to finish it"
-        ) from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise ConfigError(f"folder {str(folder)!r} has an unreadable summary.json ({exc})") from exc
-    print_minigrid_summary(summary)
+    print_minigrid_summary(load_benchmark(folder).summary["minigrid"])
     return 0
 
 
@@ -394,7 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from sgeval.cli.bench import run_bench_command
 
             return run_bench_command(args)
-        from sgeval.experiments import describe_register
+        from sgeval.paper import describe_register
 
         print(describe_register())
         return 0

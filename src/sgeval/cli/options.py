@@ -26,6 +26,7 @@ from sgeval._config import (
     plain_doc,
 )
 from sgeval.errors import ConfigError
+from sgeval.runs import BACKENDS
 
 __all__ = [
     "MIN_UNITS_PER_WORKER",
@@ -107,12 +108,17 @@ def add_jobs_option(parser: ArgumentAdder) -> None:
 
 
 def add_run_flags(parser: argparse.ArgumentParser, *, quick: str | None) -> None:
-    """The flags every run command shares: ``--out``, ``--jobs``, ``--no-progress``,
-    ``--allow-code-change`` and, when ``quick`` is its help, ``--quick``."""
+    """The flags every run command shares: ``--out``, ``--jobs``, ``--backend``,
+    ``--address``, ``--no-progress``, ``--allow-code-change`` and, when ``quick`` is its
+    help, ``--quick``."""
     parser.add_argument("--out", required=True, type=Path, help="run folder (resumed if it exists)")
     if quick is not None:
         parser.add_argument("--quick", action="store_true", help=quick)
     add_jobs_option(parser)
+    parser.add_argument(
+        "--backend", choices=BACKENDS, default="local", help="where units run (default local)"
+    )
+    parser.add_argument("--address", help="Ray cluster address (with --backend ray)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     parser.add_argument(
         "--allow-code-change",

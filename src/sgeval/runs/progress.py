@@ -7,7 +7,7 @@ polls those files in a :func:`trial_bar` and shows one bar over the trials of ev
 pending unit. Files, not a queue, because they need nothing from the pool: the same
 reporter works in a process pool, in local Ray workers and in this process, and a
 killed run leaves only ``.tmp-*`` files that the next resume sweeps away
-(:func:`sgeval.experiments.store.sweep_temporaries`).
+(:func:`sgeval.runs.store.sweep_temporaries`).
 
 Progress never changes a result: it is written beside the unit files, never read by a
 unit, and removed when the unit's file is saved.
@@ -82,8 +82,10 @@ def trial_bar(
     *,
     enabled: bool,
     poll: float = 0.5,
+    name: str = "trial",
 ) -> Iterator[tuple[ProgressFile, _Finished]]:
-    """A progress bar over the trials of the units in ``work`` (unit id -> trials).
+    """A progress bar over the trials of the units in ``work`` (unit id -> trials);
+    ``name`` is what the bar calls a trial (``"episode"``, ``"frame"``).
 
     Yields ``(reporter, finished)``: give ``reporter`` to the units, and call
     ``finished(unit_id)`` when a unit's result is saved (its trials then count in full
@@ -96,7 +98,7 @@ def trial_bar(
     if not enabled or not work:
         yield reporter, finished
         return
-    bar = tqdm(total=sum(work.values()), desc="trials", unit="trial", leave=False)
+    bar = tqdm(total=sum(work.values()), desc=f"{name}s", unit=name, leave=False)
     stop = threading.Event()
 
     def refresh() -> None:

@@ -157,7 +157,7 @@ def _yes(value: bool | None) -> str:
 def claims_markdown(claims: Mapping[str, Mapping[str, Any]]) -> str:
     """A markdown table of :func:`claims_by_option_set`'s output, one row per option set,
     then one line per claim: on how many option sets it holds."""
-    from sgeval.experiments.tables import markdown_table
+    from sgeval.runs.report import markdown_table
 
     methods = [
         m

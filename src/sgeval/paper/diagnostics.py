@@ -1,6 +1,6 @@
 """Table 9 diagnostics: what the Q-table does around the layout switch.
 
-Three things are recorded by every Table 9 unit (:func:`sgeval.experiments.units.run_unit`)
+Three things are recorded by every Table 9 unit (:func:`sgeval.paper.units.run_unit`)
 and drawn by :func:`plot_q_heatmaps` and :func:`plot_q_traces`:
 
 * **Changed moves.** The switch from layout ``a`` to layout ``b`` closes some cells
@@ -15,7 +15,7 @@ and drawn by :func:`plot_q_heatmaps` and :func:`plot_q_traces`:
   ``max_a Q`` of every cell and the number of visits to every cell *since the previous
   snapshot* (table ``snapshots``), so that the visits of trial 401 are those of that
   one trial and the visits of trial 800 those of trials 451-800.
-* **Counterfactuals.** :class:`~sgeval.experiments.config.Table9Config` fields change one
+* **Counterfactuals.** :class:`~sgeval.paper.config.Table9Config` fields change one
   thing at the switch: ``epsilon_after_switch`` (the exploration rate from the first
   trial on ``b``) and ``reset_changed_q`` (the Q-values of the changed moves set back to
   ``q_init``). :func:`apply_switch_counterfactuals` applies them.
@@ -194,7 +194,7 @@ def plot_q_heatmaps(
                 ax.set_title(f"{method}, trial {trial}: {title}", fontsize=8)
                 fig.colorbar(image, ax=ax, shrink=0.8)
     fig.suptitle(f"Q-table around the switch (seed {seed}; S square, G star)", fontsize=10)
-    from sgeval.experiments.store import save_figure  # not at the top: store imports units
+    from sgeval.runs.store import save_figure  # not at the top: store imports units
 
     save_figure(fig, path, dpi=100)
     return path
@@ -229,7 +229,7 @@ def plot_q_traces(
             ax.set_ylabel("Q(s, a), mean over seeds")
         ax.legend(fontsize=6, loc="lower right")
     fig.suptitle("Moves into the cells the switch changes (solid: opened, dashed: closed)")
-    from sgeval.experiments.store import save_figure  # not at the top: store imports units
+    from sgeval.runs.store import save_figure  # not at the top: store imports units
 
     save_figure(fig, path, dpi=110)
     return path

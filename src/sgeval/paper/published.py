@@ -15,25 +15,21 @@ __all__ = ["PAPER_RESULTS", "TABLE9_BOUNDS", "VIBRATIONS"]
 #: Vibration zone letter of the environments -> the name used in summaries and tables.
 VIBRATIONS: dict[str, str] = {"s": "small", "m": "medium", "l": "large"}
 
+
+def _ms(mean: float, std: float) -> dict[str, float]:
+    return {"mean": mean, "std": std}
+
+
 PAPER_RESULTS: dict[str, Any] = {
     # Table 5: mean and standard deviation of the evaluation value per vibration type
     # (one run, one-dimensional corridor).
     "table5": {
-        "previous": {
-            "small": {"mean": 0.9717, "std": 0.0732},
-            "medium": {"mean": 0.9448, "std": 0.0620},
-            "large": {"mean": 0.5797, "std": 0.3483},
-        },
-        "prototype": {
-            "small": {"mean": 0.8219, "std": 0.0890},
-            "medium": {"mean": 0.8911, "std": 0.0836},
-            "large": {"mean": 0.5028, "std": 0.3506},
-        },
-        "proposed": {
-            "small": {"mean": 0.8330, "std": 0.0881},
-            "medium": {"mean": 0.8836, "std": 0.0809},
-            "large": {"mean": 0.4630, "std": 0.2974},
-        },
+        method: dict(zip(VIBRATIONS.values(), cells, strict=True))
+        for method, cells in {
+            "previous": (_ms(0.9717, 0.0732), _ms(0.9448, 0.0620), _ms(0.5797, 0.3483)),
+            "prototype": (_ms(0.8219, 0.0890), _ms(0.8911, 0.0836), _ms(0.5028, 0.3506)),
+            "proposed": (_ms(0.8330, 0.0881), _ms(0.8836, 0.0809), _ms(0.4630, 0.2974)),
+        }.items()
     },
     # Table 9: total number of actions over 800 trials, mean and standard deviation over
     # 5 repetitions (two-dimensional grid, layout a then b from trial 401).

@@ -44,11 +44,11 @@ from sgeval.rewards import (
 
 __all__ = [
     "ALL_METHODS",
+    "BenchSeeds",
     "UnitParams",
-    "UnitSeeds",
+    "bench_seeds",
     "make_module",
-    "run_unit",
-    "unit_seeds",
+    "run_episodes",
 ]
 
 #: Every method name, in table order.
@@ -68,7 +68,7 @@ TORCH_THREADS = 1
 
 
 @dataclass(frozen=True)
-class UnitSeeds:
+class BenchSeeds:
     """The three seeds of one unit, derived from the benchmark seed alone (not from the
     method), so every method starts from the same environment, agent and module draws."""
 
@@ -80,17 +80,17 @@ class UnitSeeds:
     """Seed of the intrinsic module's ``reset`` (network initialisation)."""
 
 
-def unit_seeds(seed: int) -> UnitSeeds:
+def bench_seeds(seed: int) -> BenchSeeds:
     """The env, agent and module seeds of benchmark seed ``seed``.
 
     ``numpy.random.SeedSequence(seed).spawn(3)``, each child's ``generate_state(1)[0]``:
     the first two children are exactly the (environment, agent) seeds of the
-    reproduction runner (:func:`sgeval.experiments.units.unit_seeds`), so an SGE method
+    reproduction runner (:func:`sgeval.paper.units.unit_seeds`), so an SGE method
     here and the same method in ``sgeval reproduce table9`` see the same streams.
     """
     children = np.random.SeedSequence(int(seed)).spawn(3)
     env, agent, module = (int(c.generate_state(1)[0]) for c in children)
-    return UnitSeeds(env=env, agent=agent, module=module)
+    return BenchSeeds(env=env, agent=agent, module=module)
 
 
 @dataclass(frozen=True)
@@ -170,7 +170,7 @@ class _Encoder:
         return out
 
 
-def run_unit(
+def run_episodes(
     env: Any,
     params: UnitParams,
     *,
@@ -197,7 +197,7 @@ def run_unit(
         ``cells_visited``, ``mean_intrinsic`` (mean weighted intrinsic reward per
         action) and ``seeds``.
     """
-    seeds = unit_seeds(params.seed)
+    seeds = bench_seeds(params.seed)
     space = env.observation_space
     cell_space = space["cell"] if isinstance(space, spaces.Dict) else space
     if not isinstance(cell_space, spaces.Discrete):

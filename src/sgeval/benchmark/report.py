@@ -10,22 +10,23 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from sgeval.experiments.bench_stats import BOOTSTRAP_RESAMPLES, METRIC_BOUNDS
-from sgeval.experiments.report import moving_average
-from sgeval.experiments.store import atomic_write as _atomic_write
-from sgeval.experiments.store import save_figure
-from sgeval.experiments.tables import markdown_table
-
-if TYPE_CHECKING:
-    from sgeval.experiments.bench import BenchResult
+from sgeval.benchmark.config import METRIC_TEXT, METRICS, NoisyTVConfig, VibrationGridBenchConfig
+from sgeval.benchmark.stats import BOOTSTRAP_RESAMPLES, METRIC_BOUNDS
+from sgeval.runs import RunResult
+from sgeval.runs.report import (
+    actions_matrix,
+    markdown_table,
+    moving_average,
+    new_figure,
+    provenance_lines,
+)
+from sgeval.runs.store import atomic_write, save_figure
 
 __all__ = [
     "METHOD_COLOURS",
@@ -46,13 +47,6 @@ METHOD_COLOURS: dict[str, str] = {
 }
 
 
-def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    return fig, fig.subplots(rows, cols, squeeze=False)
-
-
 def _fmt(x: float) -> str:
     if abs(x) >= 1000:
         return f"{x:,.0f}"
@@ -64,14 +58,12 @@ def _fmt(x: float) -> str:
 def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
     """One row per method, one column per metric: ``mean [lo, hi]`` (95% interval: the
     t-interval, or the bootstrap interval for the bounded metrics, as each cell's
-    ``interval`` records; :mod:`sgeval.experiments.bench_stats`).
+    ``interval`` records; :mod:`sgeval.benchmark.stats`).
 
     Args:
         kind: ``"noisy_tv"`` or ``"vibration_grid"``.
         table: ``summary.json[kind]``.
     """
-    from sgeval.experiments.bench import METRICS
-
     names = [m for m in METRICS[kind] if all(m in per for per in table.values())]
     rows = []
     for method, per in table.items():
@@ -84,16 +76,14 @@ def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
     return markdown_table(["method", *names], rows)
 
 
-def plot_metrics(result: BenchResult, path: Path) -> Path:
+def plot_metrics(result: RunResult, path: Path) -> Path:
     """Bars (mean over seeds) with 95% interval error bars and the per-seed dots; each
     panel's y-axis is labelled with its metric and interval."""
-    from sgeval.experiments.bench import METRICS
-
     cfg = result.config
     table = result.summary[cfg.benchmark]
     names = METRICS[cfg.benchmark]
     methods = list(cfg.methods)
-    fig, axes = _figure(1, len(names), (3.0 * len(names), 3.6))
+    fig, axes = new_figure(1, len(names), (3.0 * len(names), 3.6))
     x = np.arange(len(methods))
     for ax, name in zip(axes[0], names, strict=True):
         means = np.array([table[m][name]["mean"] for m in methods])
@@ -119,24 +109,16 @@ def plot_metrics(result: BenchResult, path: Path) -> Path:
     return path
 
 
-def _actions_matrix(result: BenchResult, method: str) -> NDArray[np.float64]:
-    by_seed = {r.seed: r for r in result.results if r.method == method}
-    rows = [by_seed[s].tables["trials"]["actions"] for s in result.config.seed_list]
-    return np.asarray(rows, dtype=np.float64)
-
-
-def plot_actions_per_episode(result: BenchResult, path: Path, *, window: int = 10) -> Path:
+def plot_actions_per_episode(result: RunResult, path: Path, *, window: int = 10) -> Path:
     """Actions per episode (trial), mean over seeds, raw (faint) and moving average."""
-    from sgeval.experiments.bench import VibrationGridBenchConfig
-
     cfg = result.config
     n = cfg.episodes_per_unit
     window = max(1, min(window, n))
-    fig, axes = _figure(1, 1, (10, 4))
+    fig, axes = new_figure(1, 1, (10, 4))
     ax = axes[0, 0]
     episodes = np.arange(1, n + 1)
     for method in cfg.methods:
-        mean = _actions_matrix(result, method).mean(axis=0)
+        mean = actions_matrix(result.results, method, cfg.seed_list).mean(axis=0)
         c = METHOD_COLOURS.get(method)
         ax.plot(episodes, mean, lw=0.5, alpha=0.3, color=c)
         ax.plot(episodes, moving_average(mean, window), lw=1.5, color=c, label=method)
@@ -152,7 +134,7 @@ def plot_actions_per_episode(result: BenchResult, path: Path, *, window: int = 1
     return path
 
 
-def _wall_table(result: BenchResult) -> str:
+def _wall_table(result: RunResult) -> str:
     rows = []
     for method in result.config.methods:
         mine = [r for r in result.results if r.method == method]
@@ -163,22 +145,18 @@ def _wall_table(result: BenchResult) -> str:
     return markdown_table(["method", "unit wall time, sum (s)", "actions", "actions/s"], rows)
 
 
-def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Path]:
+def write_bench_report(result: RunResult, *, window: int = 10) -> dict[str, Path]:
     """Write ``report.md``, ``bench_metrics.png`` and ``bench_actions.png`` into the run folder.
 
     Returns:
         name -> path of every file written.
     """
-    from sgeval.experiments.bench import METRIC_TEXT, NoisyTVConfig
-
     out = result.out_dir
     cfg = result.config
     files = {
         "metrics_png": plot_metrics(result, out / "bench_metrics.png"),
         "actions_png": plot_actions_per_episode(result, out / "bench_actions.png", window=window),
     }
-    from sgeval.experiments.bench import METRICS
-
     title = (
         "Noisy-TV benchmark (NoisyTVGrid)"
         if isinstance(cfg, NoisyTVConfig)
@@ -220,12 +198,8 @@ def write_bench_report(result: BenchResult, *, window: int = 10) -> dict[str, Pa
         "## Provenance",
         "",
     ]
-    path = out / "config.json"
-    if path.exists():
-        data = json.loads(path.read_text())
-        vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
-        lines += [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
+    lines += provenance_lines(out)
     report = out / "report.md"
-    _atomic_write(report, ("\n".join(lines) + "\n").encode())
+    atomic_write(report, ("\n".join(lines) + "\n").encode())
     files["report"] = report
     return files

@@ -13,7 +13,7 @@ Metrics per unit: ``success_rate`` (share of successful episodes among those tha
 end in the last 20% of the frames) and ``frames_to_threshold`` (the first frame at
 which the success rate of the last ``window`` episodes reaches ``threshold``; the
 budget ``frames`` when it never does, a censored value). Summaries: mean and 95%
-Student t CI over seeds (:func:`~sgeval.experiments.bench_stats.mean_ci`).
+Student t CI over seeds (:func:`~sgeval.benchmark.stats.mean_ci`).
 
 Needs ``pip install sgeval[sb3,minigrid]``. Command line: ``sgeval bench minigrid``
 (:mod:`sgeval.cli.bench`).
@@ -23,29 +23,20 @@ from __future__ import annotations
 
 import functools
 import time
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
+from tqdm.auto import tqdm
 
-from sgeval._config import ConfigBase, Constraints, Interval, Options, TupleOf, setting
-from sgeval._validation import check_int
-from sgeval.errors import ConfigError, describe
-from sgeval.experiments.bench_stats import mean_ci
-from sgeval.experiments.runner import built_from, run_resumable
-from sgeval.experiments.store import (
-    atomic_write,
-    finish_session,
-    json_bytes,
-    map_units,
-    package_versions,
-    prepare_folder,
-    run_folder,
-)
-from sgeval.experiments.units import UnitResult
+from sgeval._config import Constraints, Interval, Options, SeedRange, TupleOf, setting
+from sgeval.benchmark.stats import mean_ci
+from sgeval.errors import ConfigError
 from sgeval.predictors import PREDICTORS
+from sgeval.runs import RunSpec, TableFile, UnitResult
+from sgeval.runs.provenance import package_versions
 
 __all__ = [
     "MINIGRID_ARMS",
@@ -56,7 +47,7 @@ __all__ = [
     "episode_metrics",
     "make_minigrid_env",
     "make_minigrid_units",
-    "run_minigrid_benchmark",
+    "minigrid_spec",
     "run_minigrid_unit",
     "summarize_minigrid",
 ]
@@ -115,14 +106,13 @@ class NoisyTVTile(gym.ObservationWrapper[Any, Any, Any]):
 
 
 @dataclass(frozen=True)
-class MiniGridBenchConfig(ConfigBase):
+class MiniGridBenchConfig(SeedRange):
     """One run of the MiniGrid benchmark (the defaults are the pre-registered design)."""
 
     _parameter_constraints: ClassVar[Constraints] = {
         "envs": [TupleOf(tuple(MINIGRID_ENVS))],
         "arms": [TupleOf(MINIGRID_ARMS)],
         "seeds": [Interval(int, 1, None)],
-        "seed0": [Interval(int, 0, None)],
         "frames": [Interval(int, 1, None)],
         "n_envs": [Interval(int, 1, None)],
         "n_steps": [Interval(int, 1, None)],
@@ -139,12 +129,6 @@ class MiniGridBenchConfig(ConfigBase):
     )
     arms: tuple[str, ...] = setting(MINIGRID_ARMS, "Arms, from :data:`MINIGRID_ARMS`.")
     seeds: int = setting(5, "Seeds per (env, arm), >= 1 (>= 2 for a confidence interval).")
-    seed0: int = setting(
-        0,
-        "First seed (>= 0); the seeds are ``seed0 .. seed0 + seeds - 1``.",
-        flag="seed",
-        aliases=("seed0",),
-    )
     frames: int = setting(
         60_000, "Environment frames per unit (over all ``n_envs``), >= ``n_envs * n_steps``."
     )
@@ -266,15 +250,18 @@ def make_minigrid_units(cfg: MiniGridBenchConfig) -> list[MiniGridUnit]:
         MiniGridUnit(cfg, env_name, arm, seed)
         for env_name in cfg.envs
         for arm in cfg.arms
-        for seed in range(cfg.seed0, cfg.seed0 + cfg.seeds)
+        for seed in cfg.seed_list
     ]
 
 
-def run_minigrid_unit(unit: MiniGridUnit) -> UnitResult:
-    """Train PPO on one (env, arm, seed).
+def run_minigrid_unit(
+    unit: MiniGridUnit, *, progress: bool = False, report: Callable[..., None] | None = None
+) -> UnitResult:
+    """Train PPO on one (env, arm, seed); ``progress`` shows a bar over frames, and
+    ``report(unit_id, frames_done, final=...)`` tells a parent process how far it is.
 
     Returns:
-        a :class:`~sgeval.experiments.units.UnitResult` whose table ``"episodes"`` holds
+        a :class:`~sgeval.paper.units.UnitResult` whose table ``"episodes"`` holds
         the frame and success of every episode end, and whose ``meta`` holds
         :func:`episode_metrics` (``"metrics"``) and the wall time (``"seconds"``, not a
         result: it is the only field that differs between two runs of a unit).
@@ -293,20 +280,28 @@ def run_minigrid_unit(unit: MiniGridUnit) -> UnitResult:
         lambda: make_minigrid_env(env_name, cfg, seed), n_envs=cfg.n_envs, seed=seed
     )
     ends: list[tuple[int, bool]] = []
+    bar = tqdm(total=cfg.frames, desc=unit.unit_id, disable=not progress, leave=False)
 
     class Episodes(BaseCallback):
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 if "episode" in info:  # SB3's Monitor: MiniGrid pays > 0 only on success
                     ends.append((self.num_timesteps, float(info["episode"]["r"]) > 0))
+            frames = min(self.num_timesteps, cfg.frames)
+            bar.update(frames - bar.n)
+            if report is not None:
+                report(unit.unit_id, frames, final=frames == cfg.frames)
             return True
 
     callbacks: list[Any] = [Episodes()]
     if arm != "none":
         callbacks.append(IntrinsicRewardCallback(_module(arm, cfg), weight=cfg.weight))
     model = PPO("MlpPolicy", venv, n_steps=cfg.n_steps, seed=seed, device="cpu", verbose=0)
-    model.learn(cfg.frames, callback=callbacks)
-    venv.close()
+    try:
+        model.learn(cfg.frames, callback=callbacks)
+    finally:
+        venv.close()
+        bar.close()
     metrics = episode_metrics(ends, cfg.frames, cfg.threshold, cfg.window)
     table = {
         "frame": np.array([f for f, _ in ends], dtype=np.int64),
@@ -323,18 +318,16 @@ def run_minigrid_unit(unit: MiniGridUnit) -> UnitResult:
     )
 
 
-def summarize_minigrid(
-    cfg: MiniGridBenchConfig, units: list[MiniGridUnit], results: list[UnitResult]
-) -> dict[str, Any]:
-    """``{env: {arm: {metric: mean_ci | {"mean"}}}}`` over the seeds, each with its
-    ``per_seed`` values (a single seed gives only the mean)."""
+def summarize_minigrid(cfg: MiniGridBenchConfig, results: Sequence[UnitResult]) -> dict[str, Any]:
+    """``{"minigrid": {env: {arm: {metric: mean_ci | {"mean"}}}}}`` over the seeds, each
+    with its ``per_seed`` values (a single seed gives only the mean)."""
     summary: dict[str, Any] = {}
     for env_name in cfg.envs:
         for arm in cfg.arms:
             rows = [
                 r.meta["metrics"]
-                for u, r in zip(units, results, strict=True)
-                if u.env == env_name and u.method == arm
+                for r in results
+                if dict(r.options).get("env") == env_name and r.method == arm
             ]
             cells: dict[str, Any] = {}
             for key in ("success_rate", "frames_to_threshold"):
@@ -342,50 +335,17 @@ def summarize_minigrid(
                 cell = mean_ci(values) if len(values) >= 2 else {"mean": values[0]}
                 cells[key] = {**cell, "per_seed": values}
             summary.setdefault(env_name, {})[arm] = cells
-    return summary
+    return {"minigrid": summary}
 
 
-def run_minigrid_benchmark(
-    cfg: MiniGridBenchConfig,
-    out_dir: str | Path,
-    *,
-    jobs: int = 1,
-    progress: bool = True,
-    allow_code_change: bool = False,
-) -> dict[str, Any]:
-    """Run (or resume) every unit and write the run folder.
+#: The benchmark's one table: the frame and success of every episode end of every unit.
+TABLES = (TableFile("episodes", "episodes.csv"),)
 
-    The folder follows the other benchmarks' conventions (:mod:`sgeval.experiments.store`):
-    ``config.json`` (the config, the units, provenance and one entry per session),
-    ``units/<unit_id>.npz`` written atomically as each unit ends and checked on resume
-    (a bad file is moved to ``rejected/`` and its unit run again), and ``summary.json``
-    listing the units it was built from. A folder holding another config is refused.
 
-    Args:
-        cfg: the benchmark config.
-        out_dir: the run folder (created if missing, resumed if it holds this config).
-        jobs: parallel worker processes, >= 1 (1: serially in this process, the
-            pre-registered way; the results do not depend on it).
-        progress: show a progress bar over units.
-        allow_code_change: resume a folder last run with other code (recorded).
-
-    Returns:
-        ``{"config", "units": [{"env", "arm", "seed", **metrics, "seconds"}], "summary",
-        "n_run", "n_skipped", "wall_time_s"}``.
-
-    Raises:
-        ConfigError: a bad argument, a folder holding another config or other code.
-    """
-    if not isinstance(cfg, MiniGridBenchConfig):
-        raise ConfigError(f"cfg must be a MiniGridBenchConfig, got {describe(cfg)}")
-    jobs = check_int("jobs", jobs, minimum=1)
-    for name, flag in (("progress", progress), ("allow_code_change", allow_code_change)):
-        if not isinstance(flag, bool):
-            raise ConfigError(f"{name} must be a bool, got {describe(flag)}")
-    start = time.perf_counter()
+def minigrid_spec(cfg: MiniGridBenchConfig) -> RunSpec:
+    """The :class:`~sgeval.runs.RunSpec` of a MiniGrid run (what
+    :func:`~sgeval.benchmark.run_benchmark` executes)."""
     units = make_minigrid_units(cfg)
-    out = run_folder(out_dir)
-    header = {"experiment": "minigrid", "config": cfg.to_dict()}
     record = {
         "units": [
             {"unit_id": u.unit_id, "env": u.env, "arm": u.method, "seed": u.seed} for u in units
@@ -395,36 +355,15 @@ def run_minigrid_benchmark(
         "ci": "95% Student t-interval over seeds: mean +- t(0.975, n-1) * s / sqrt(n), ddof=1",
         "versions": package_versions(("stable-baselines3", "minigrid", "torch")),
     }
-    content = prepare_folder(out, header, record, allow_code_change=allow_code_change)
-    done, n_skipped = run_resumable(
-        units,
-        out / "units",
-        lambda pending, on_done: map_units(run_minigrid_unit, pending, jobs, on_done),
-        progress=progress,
+    return RunSpec(
+        kind="minigrid",
+        what="benchmark",
+        config=cfg,
+        units=tuple(units),
+        run=run_minigrid_unit,
+        summarize=functools.partial(summarize_minigrid, cfg),
+        record=record,
+        tables=TABLES,
+        steps_of=lambda u: u.config.frames,
+        step_name="frame",
     )
-    results = [done[u.unit_id] for u in units]
-    summary = {
-        "minigrid": summarize_minigrid(cfg, units, results),
-        "built_from": built_from(units, results),
-    }
-    atomic_write(out / "summary.json", json_bytes(summary))
-    wall = time.perf_counter() - start
-    finish_session(out, content, wall, len(units) - n_skipped)
-    rows = [
-        {
-            "env": u.env,
-            "arm": u.method,
-            "seed": u.seed,
-            **r.meta["metrics"],
-            "seconds": r.meta["seconds"],
-        }
-        for u, r in zip(units, results, strict=True)
-    ]
-    return {
-        "config": asdict(cfg),
-        "units": rows,
-        "summary": summary["minigrid"],
-        "n_run": len(units) - n_skipped,
-        "n_skipped": n_skipped,
-        "wall_time_s": wall,
-    }

@@ -1,16 +1,17 @@
-"""The paper's two experiments as a resumable, parallel runner.
+"""The paper's two experiments (Tables 5 and 9) and sweeps over its ambiguity register.
 
 * configs: :class:`Table5Config` (1D corridor), :class:`Table9Config` (2D dynamic grid),
   :class:`SweepConfig` (register readings x methods x seeds);
 * :func:`run_unit`, the pure function behind every unit of work, and :func:`make_units`;
-* :func:`run_experiment`, the runner (local processes or Ray, resumable);
+* :func:`run_experiment` and :func:`load_experiment`: the run folder, through the runs
+  layer (:mod:`sgeval.runs`: local processes or Ray, resumable);
 * named readings of the ambiguity register: :data:`READINGS`, :data:`OPTION_REGISTER`,
   :func:`with_readings`;
 * :data:`PAPER_RESULTS`, the paper's Tables 5 and 9;
-* :mod:`sgeval.experiments.report` (plots and ``report.md``; imports matplotlib).
+* :mod:`sgeval.paper.report` (plots and ``report.md``; imports matplotlib).
 """
 
-from sgeval.experiments.config import (
+from sgeval.paper.config import (
     ExperimentConfig,
     FrozenMap,
     SweepConfig,
@@ -18,8 +19,8 @@ from sgeval.experiments.config import (
     Table9Config,
     config_from_dict,
 )
-from sgeval.experiments.paper import PAPER_RESULTS, TABLE9_BOUNDS, VIBRATIONS
-from sgeval.experiments.readings import (
+from sgeval.paper.published import PAPER_RESULTS, TABLE9_BOUNDS, VIBRATIONS
+from sgeval.paper.readings import (
     OPTION_REGISTER,
     READINGS,
     OptionEntry,
@@ -28,17 +29,9 @@ from sgeval.experiments.readings import (
     resolve_preset,
     with_readings,
 )
-from sgeval.experiments.runner import (
-    BACKENDS,
-    ExperimentResult,
-    load_experiment,
-    package_versions,
-    run_experiment,
-    summarize,
-)
-from sgeval.experiments.units import (
+from sgeval.paper.run import load_experiment, run_experiment, summarize
+from sgeval.paper.units import (
     Unit,
-    UnitResult,
     greedy_route,
     make_constants,
     make_evaluator,
@@ -49,21 +42,18 @@ from sgeval.experiments.units import (
 )
 
 __all__ = [
-    "BACKENDS",
     "OPTION_REGISTER",
     "PAPER_RESULTS",
     "READINGS",
     "TABLE9_BOUNDS",
     "VIBRATIONS",
     "ExperimentConfig",
-    "ExperimentResult",
     "FrozenMap",
     "OptionEntry",
     "SweepConfig",
     "Table5Config",
     "Table9Config",
     "Unit",
-    "UnitResult",
     "check_readings",
     "config_from_dict",
     "describe_register",
@@ -73,7 +63,6 @@ __all__ = [
     "make_evaluator",
     "make_predictor_for",
     "make_units",
-    "package_versions",
     "resolve_preset",
     "run_experiment",
     "run_unit",

@@ -25,6 +25,7 @@ from sgeval._config import (
     MappingOf,
     Options,
     Satisfies,
+    SeedRange,
     TupleOf,
     setting,
 )
@@ -32,7 +33,7 @@ from sgeval._validation import check_choice
 from sgeval.agents import QLearningConfig
 from sgeval.errors import ConfigError, describe
 from sgeval.evaluators import METHODS
-from sgeval.experiments.readings import (
+from sgeval.paper.readings import (
     AXES,
     OPTION_REGISTER,
     canonical_reading,
@@ -247,7 +248,7 @@ class Table5Config(ExperimentConfig):
 
 
 @dataclass(frozen=True)
-class Table9Config(QLearningConfig, ExperimentConfig):
+class Table9Config(SeedRange, QLearningConfig, ExperimentConfig):
     """The two-dimensional dynamic grid (paper Section 4.2, Tables 6-9).
 
     Per seed and method: tabular Q-learning over ``trials`` trials, layout ``a`` for
@@ -261,7 +262,6 @@ class Table9Config(QLearningConfig, ExperimentConfig):
     experiment: ClassVar[str] = "table9"
 
     _parameter_constraints: ClassVar[Constraints] = {
-        "seed0": [Interval(int, 0, None)],
         "seeds": [Interval(int, 1, None)],
         "trials": [Interval(int, 1, None)],
         "switch_after": [Interval(int, 1, None)],
@@ -274,12 +274,6 @@ class Table9Config(QLearningConfig, ExperimentConfig):
         "reset_changed_q": [Boolean()],
     }
 
-    seed0: int = setting(
-        0,
-        "First seed (>= 0); the seeds are ``seed0, ..., seed0 + seeds - 1``.",
-        flag="seed",
-        aliases=("seed0",),
-    )
     seeds: int = setting(5, "Number of seeds (repetitions; the paper: 5), >= 1.")
     trials: int = setting(800, "Trials per run (the paper: 800), >= 1.")
     switch_after: int = setting(
@@ -321,7 +315,7 @@ class Table9Config(QLearningConfig, ExperimentConfig):
     reset_changed_q: bool = setting(
         False,
         "Counterfactual: at the switch, set the Q-values of the moves into the cells the "
-        "switch changes back to ``q_init`` (see :mod:`sgeval.experiments.diagnostics`); off "
+        "switch changes back to ``q_init`` (see :mod:`sgeval.paper.diagnostics`); off "
         "in the paper.",
     )
 
@@ -339,11 +333,6 @@ class Table9Config(QLearningConfig, ExperimentConfig):
                     f"layouts=None to take the rows of {self.layout!r} (a config written "
                     f"by another version of the generator keeps its rows with layout=None)"
                 )
-
-    @property
-    def seed_list(self) -> tuple[int, ...]:
-        """``(seed0, ..., seed0 + seeds - 1)``."""
-        return tuple(range(self.seed0, self.seed0 + self.seeds))
 
     @property
     def ceiling(self) -> int:
@@ -367,7 +356,7 @@ class SweepConfig(ConfigBase):
     """A grid of register readings x methods x seeds over Table 5 or Table 9.
 
     Every combination of the ``grid`` readings (one reading per listed register id) is
-    applied to ``base`` with :func:`~sgeval.experiments.readings.with_readings`, and each
+    applied to ``base`` with :func:`~sgeval.paper.readings.with_readings`, and each
     resulting config runs all of ``base``'s methods and seeds. All grid points share the
     seeds, so they see the same sensor streams.
     """
@@ -450,7 +439,7 @@ class SweepConfig(ConfigBase):
 
     def config_at(self, point: Mapping[str, str]) -> Table5Config | Table9Config:
         """``base`` with the readings of one grid point applied."""
-        from sgeval.experiments.readings import with_readings
+        from sgeval.paper.readings import with_readings
 
         return with_readings(cast(Table5Config | Table9Config, self.base), point)
 

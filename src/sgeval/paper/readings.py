@@ -231,12 +231,12 @@ def with_readings(config: _Cfg, readings: Mapping[str, str]) -> _Cfg:
     Table 9) leave it unchanged.
 
     Args:
-        config: a :class:`~sgeval.experiments.Table5Config` or
-            :class:`~sgeval.experiments.Table9Config`.
+        config: a :class:`~sgeval.paper.Table5Config` or
+            :class:`~sgeval.paper.Table9Config`.
         readings: register id -> reading name.
 
     Example:
-        >>> from sgeval.experiments import Table9Config
+        >>> from sgeval.paper import Table9Config
         >>> cfg = with_readings(Table9Config(), {"A7": "ar-3", "A1": "additive"})
         >>> cfg.window, dict(cfg.readings)
         (3, {'A1': 'additive'})

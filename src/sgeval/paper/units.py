@@ -18,24 +18,24 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
-import sgeval.experiments.diagnostics as diagnostics
+import sgeval.paper.diagnostics as diagnostics
 from sgeval.agents import QLearningAgent
 from sgeval.errors import ConfigError
 from sgeval.evaluators import SensorEvaluator, apply_reading, constants_for
 from sgeval.evaluators.constants import CommonConstants
-from sgeval.experiments.config import ExperimentConfig, SweepConfig, Table5Config, Table9Config
+from sgeval.paper.config import ExperimentConfig, SweepConfig, Table5Config, Table9Config
 from sgeval.predictors import make_predictor
+from sgeval.runs.result import Table, UnitResult, option_label
 
 __all__ = [
     "Unit",
-    "UnitResult",
     "greedy_route",
     "make_constants",
     "make_corridor",
@@ -46,8 +46,6 @@ __all__ = [
     "run_unit",
     "unit_seeds",
 ]
-
-Table = dict[str, NDArray[Any]]
 
 
 @dataclass(frozen=True)
@@ -74,36 +72,13 @@ class Unit:
     @property
     def option_label(self) -> str:
         """``"A1=additive,A7=ar-3"``, or ``"base"`` for the empty option set."""
-        return ",".join(f"{k}={v}" for k, v in self.options) or "base"
+        return option_label(self.options)
 
     @property
     def unit_id(self) -> str:
         """A file-name-safe id, unique within an experiment or sweep."""
         label = re.sub(r"[^A-Za-z0-9.=-]+", "_", self.option_label).replace("=", "-")
         return f"{self.experiment}_{self.method}_seed{self.seed}_{label}"
-
-
-@dataclass
-class UnitResult:
-    """What a unit produced.
-
-    Attributes:
-        unit_id: :attr:`Unit.unit_id`.
-        experiment, method, seed, options: copied from the unit.
-        tables: table name -> column name -> array of one length per table:
-            ``"trials"`` (both experiments), ``"inputs"`` (Table 5), ``"actions"``
-            (Table 5 always, Table 9 with ``record_actions``).
-        meta: JSON-ready extras: the derived seeds, the greedy routes (Table 9) and the
-            unit's wall time (which is not part of the results compared across runs).
-    """
-
-    unit_id: str
-    experiment: str
-    method: str
-    seed: int
-    options: tuple[tuple[str, str], ...]
-    tables: dict[str, Table] = field(default_factory=dict)
-    meta: dict[str, Any] = field(default_factory=dict)
 
 
 def unit_seeds(seed: int) -> tuple[int, int]:
@@ -410,7 +385,7 @@ def run_unit(
 ) -> UnitResult:
     """Run one unit; a pure function of ``unit`` (``progress`` and ``report`` only tell
     how far it is: a bar in this process, and ``report(unit_id, trials_done)`` after each
-    Table 9 trial, e.g. a :class:`~sgeval.experiments.progress.ProgressFile`).
+    Table 9 trial, e.g. a :class:`~sgeval.runs.progress.ProgressFile`).
 
     Table 9: one Q-learning run of ``trials`` trials; per trial the layout index, the
     number of actions, whether the goal was reached, the return (``r_task + sge_weight

@@ -8,7 +8,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from sgeval.experiments.paper import PAPER_RESULTS, VIBRATIONS
+from sgeval.paper.published import PAPER_RESULTS, VIBRATIONS
+from sgeval.runs.report import markdown_table
 
 __all__ = ["markdown_table", "sweep_rows", "table5_markdown", "table9_markdown"]
 
@@ -19,30 +20,13 @@ def _num(x: Any, digits: int) -> str:
     return f"{float(x):,.{digits}f}"
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """A GitHub-flavoured Markdown table; numbers right-aligned.
-
-    Example:
-        >>> print(markdown_table(["a", "b"], [["x", 1]]))
-        | a | b |
-        |---|--:|
-        | x | 1 |
-    """
-    align = [
-        "--:" if rows and isinstance(rows[0][i], int | float) else "---" for i in range(len(header))
-    ]
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
 def table5_markdown(summary: Mapping[str, Any], paper: Mapping[str, Any] | None = None) -> str:
     """Table 5 side by side: per method and vibration, this run's mean +- std and the paper's.
 
     Args:
         summary: ``summary.json["table5"]``: method -> vibration -> {"mean", "std"}.
         paper: the paper's numbers in the same form (default
-            :data:`~sgeval.experiments.paper.PAPER_RESULTS` ``["table5"]``).
+            :data:`~sgeval.paper.published.PAPER_RESULTS` ``["table5"]``).
     """
     paper = PAPER_RESULTS["table5"] if paper is None else paper
     header = ["method"]
@@ -161,12 +145,12 @@ def sweep_paper_rows(
     Table 9 (one row per grid point and method): this run's and the paper's total-action
     mean and std and ``gap`` (this run's mean minus the paper's); and per grid point
     ``C3``: whether the proposed method's total has both a lower mean and a lower std
-    than the prototype's (the paper: yes; :mod:`sgeval.experiments.claims` has C1 and C2,
+    than the prototype's (the paper: yes; :mod:`sgeval.paper.claims` has C1 and C2,
     which need the trials).
 
     Args:
         sweep: ``summary.json["sweep"]``.
-        paper: the paper's numbers (default :data:`~sgeval.experiments.paper.PAPER_RESULTS`).
+        paper: the paper's numbers (default :data:`~sgeval.paper.published.PAPER_RESULTS`).
     """
     paper = PAPER_RESULTS if paper is None else paper
     ids = list(sweep["grid"])

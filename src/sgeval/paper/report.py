@@ -24,22 +24,28 @@ from numpy.typing import NDArray
 
 from sgeval._validation import check_int
 from sgeval.errors import ConfigError
-from sgeval.experiments.config import SweepConfig, Table5Config, Table9Config
-from sgeval.experiments.paper import PAPER_RESULTS
-from sgeval.experiments.runner import ExperimentResult
-from sgeval.experiments.store import atomic_write, save_figure
-from sgeval.experiments.tables import (
+from sgeval.paper.config import SweepConfig, Table5Config, Table9Config
+from sgeval.paper.published import PAPER_RESULTS
+from sgeval.paper.tables import (
     sweep_markdown,
     sweep_paper_rows,
     sweep_rows,
     table5_markdown,
     table9_markdown,
 )
-from sgeval.experiments.units import make_grid
+from sgeval.paper.units import make_grid
+from sgeval.runs import RunResult
+from sgeval.runs.report import (
+    actions_matrix,
+    markdown_table,
+    moving_average,
+    new_figure,
+    provenance_lines,
+)
+from sgeval.runs.store import atomic_write, save_figure
 
 __all__ = [
     "departures",
-    "moving_average",
     "plot_actions_per_trial",
     "plot_evaluations",
     "plot_prediction_error",
@@ -51,18 +57,10 @@ ZONE_COLOURS = {"s": "#d9f0d3", "m": "#fee08b", "l": "#f4a582", "#": "#404040"}
 ZONE_LABELS = {"s": "small vibration", "m": "medium vibration", "l": "large vibration"}
 
 
-def _figure(rows: int, cols: int, size: tuple[float, float]) -> Any:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    axes = fig.subplots(rows, cols, squeeze=False)
-    return fig, axes
-
-
 _C = TypeVar("_C", Table5Config, Table9Config)
 
 
-def _need(result: ExperimentResult, cls: type[_C]) -> _C:
+def _need(result: RunResult, cls: type[_C]) -> _C:
     """The run's config if it is a ``cls``, else a ConfigError (wrong kind of run)."""
     cfg = result.config
     if not isinstance(cfg, cls):
@@ -70,21 +68,6 @@ def _need(result: ExperimentResult, cls: type[_C]) -> _C:
             f"result must be a {cls.experiment} run for this plot, got a {result.experiment} run"
         )
     return cfg
-
-
-def moving_average(x: NDArray[np.float64], window: int) -> NDArray[np.float64]:
-    """Trailing moving average, same length as ``x`` (the first points average fewer).
-
-    Example:
-        >>> moving_average(np.array([1.0, 3.0, 5.0]), 2).tolist()
-        [1.0, 2.0, 4.0]
-    """
-    window = check_int("window", window, minimum=1)
-    x = np.asarray(x, dtype=np.float64)
-    c = np.concatenate(([0.0], np.cumsum(x)))
-    idx = np.arange(1, x.shape[0] + 1)
-    lo = np.maximum(idx - window, 0)
-    return np.asarray((c[idx] - c[lo]) / (idx - lo), dtype=np.float64)
 
 
 def _shade_zones(ax: Any, zones: NDArray[np.str_], labelled: set[str]) -> None:
@@ -101,19 +84,19 @@ def _shade_zones(ax: Any, zones: NDArray[np.str_], labelled: set[str]) -> None:
         ax.axvspan(a, b, color=ZONE_COLOURS.get(z, "#eeeeee"), alpha=0.6, lw=0, label=label)
 
 
-def _first_seed_inputs(result: ExperimentResult, method: str) -> dict[str, Any]:
+def _first_seed_inputs(result: RunResult, method: str) -> dict[str, Any]:
     seed = min(r.seed for r in result.results if r.method == method)
     return result.result(method, seed).tables["inputs"]
 
 
-def plot_prediction_error(result: ExperimentResult, path: Path) -> Path:
+def plot_prediction_error(result: RunResult, path: Path) -> Path:
     """Fig. 9: the signed prediction error ``D`` per input along the corridor (first seed).
 
     ``D`` does not depend on the method (same inputs, same predictor), so one panel.
     """
     cfg = _need(result, Table5Config)
     tab = _first_seed_inputs(result, cfg.methods[0])
-    fig, axes = _figure(1, 1, (10, 3.2))
+    fig, axes = new_figure(1, 1, (10, 3.2))
     ax = axes[0, 0]
     _shade_zones(ax, tab["vibration"], set())
     ax.plot(
@@ -128,10 +111,10 @@ def plot_prediction_error(result: ExperimentResult, path: Path) -> Path:
     return path
 
 
-def plot_evaluations(result: ExperimentResult, path: Path) -> Path:
+def plot_evaluations(result: RunResult, path: Path) -> Path:
     """Fig. 10: the evaluation Table 5 averages (``E`` or ``EP``) per input, one panel each."""
     cfg = _need(result, Table5Config)
-    fig, axes = _figure(len(cfg.methods), 1, (10, 2.4 * len(cfg.methods)))
+    fig, axes = new_figure(len(cfg.methods), 1, (10, 2.4 * len(cfg.methods)))
     for ax, method in zip(axes[:, 0], cfg.methods, strict=True):
         tab = _first_seed_inputs(result, method)
         values = tab[cfg.average]
@@ -149,13 +132,12 @@ def plot_evaluations(result: ExperimentResult, path: Path) -> Path:
     return path
 
 
-def _actions_matrix(result: ExperimentResult, method: str) -> NDArray[np.float64]:
+def _actions_matrix(result: RunResult, method: str) -> NDArray[np.float64]:
     cfg = _need(result, Table9Config)
-    rows = [result.result(method, s).tables["trials"]["actions"] for s in cfg.seed_list]
-    return np.asarray(rows, dtype=np.float64)
+    return actions_matrix(result.results, method, cfg.seed_list)
 
 
-def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int = 10) -> Path:
+def plot_actions_per_trial(result: RunResult, path: Path, *, window: int = 10) -> Path:
     """Fig. 12: actions per trial, mean over seeds, per method; the switch marked.
 
     Args:
@@ -165,7 +147,7 @@ def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int 
     """
     cfg = _need(result, Table9Config)
     window = check_int("window", window, minimum=1)
-    fig, axes = _figure(1, 1, (10, 4))
+    fig, axes = new_figure(1, 1, (10, 4))
     ax = axes[0, 0]
     trials = np.arange(1, cfg.trials + 1)
     colours = {"previous": "#d62728", "prototype": "#1f77b4", "proposed": "#2ca02c"}
@@ -204,14 +186,14 @@ def plot_actions_per_trial(result: ExperimentResult, path: Path, *, window: int 
     return path
 
 
-def plot_routes(result: ExperimentResult, path: Path) -> Path:
+def plot_routes(result: RunResult, path: Path) -> Path:
     """Each method's greedy route (first seed) at the switch and at the end, on the layouts,
     with a legend of the zone colours, the route, S and G."""
     cfg = _need(result, Table9Config)
     layouts = make_grid(cfg).layouts
     seed = cfg.seed_list[0]
     keys = ["switch", "end"]
-    fig, axes = _figure(len(cfg.methods), 2, (8, 3.6 * len(cfg.methods)))
+    fig, axes = new_figure(len(cfg.methods), 2, (8, 3.6 * len(cfg.methods)))
     codes = {"#": 0, "s": 1, "m": 2, "l": 3}
     from matplotlib.colors import ListedColormap
 
@@ -295,7 +277,7 @@ def departures(cfg: Table5Config | Table9Config) -> list[str]:
     return out
 
 
-def _command_line(result: ExperimentResult) -> str | None:
+def _command_line(result: RunResult) -> str | None:
     import json
 
     try:
@@ -312,7 +294,7 @@ def _command_line(result: ExperimentResult) -> str | None:
     return " ".join(["sgeval", *(shlex.quote(str(a)) for a in argv[1:])])
 
 
-def _verdict(result: ExperimentResult) -> str:
+def _verdict(result: RunResult) -> str:
     cfg = result.config
     if isinstance(cfg, Table5Config):
         paper = PAPER_RESULTS["table5"]
@@ -328,7 +310,7 @@ def _verdict(result: ExperimentResult) -> str:
         word = "matches" if gaps and worst <= 0.01 else "does not reproduce"
         return f"this run {word} the paper's Table 5 (largest gap of a mean or std: {worst:.4f})."
     if isinstance(cfg, Table9Config):
-        from sgeval.experiments.claims import claims_by_option_set
+        from sgeval.paper.claims import claims_by_option_set
 
         c = claims_by_option_set(
             result.table("trials"),
@@ -346,7 +328,7 @@ def _verdict(result: ExperimentResult) -> str:
     return "a sweep: each grid point is compared with the paper below."
 
 
-def _header_lines(result: ExperimentResult) -> list[str]:
+def _header_lines(result: RunResult) -> list[str]:
     """Preset, command, one-line verdict and the departures from the paper."""
     cfg = result.config
     base = cfg.base if isinstance(cfg, SweepConfig) else cfg
@@ -377,23 +359,12 @@ def _settings_lines(cfg: Table5Config | Table9Config) -> list[str]:
     return [f"- `{k}` = `{v}`" for k, v in d.items() if k not in skip]
 
 
-def _versions_lines(result: ExperimentResult) -> list[str]:
-    import json
-
-    path = result.out_dir / "config.json"
-    if not path.exists():
-        return []
-    data = json.loads(path.read_text())
-    vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
-    return [f"Versions: {vers}.", f"Git commit: {data.get('git_commit')}."]
-
-
-def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -> dict[str, Path]:
+def write_report(result: RunResult, *, moving_average_window: int = 10) -> dict[str, Path]:
     """Write the plots and ``report.md`` of a run into its folder.
 
     Args:
-        result: what :func:`~sgeval.experiments.run_experiment` or
-            :func:`~sgeval.experiments.load_experiment` returned.
+        result: what :func:`~sgeval.paper.run_experiment` or
+            :func:`~sgeval.paper.load_experiment` returned.
         moving_average_window: the Fig. 12 moving-average window in trials.
 
     Returns:
@@ -450,7 +421,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
                 "",
                 "max Q and visits per cell at the snapshot trials (visits since the previous "
                 "snapshot), first seed; and the Q-values of the moves into the cells the "
-                "switch changes, mean over seeds (`sgeval.experiments.diagnostics`).",
+                "switch changes, mean over seeds (`sgeval.paper.diagnostics`).",
                 "",
                 "![Q heatmaps](q_heatmaps.png)",
                 "",
@@ -464,7 +435,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
             "",
             "## Against the paper",
             "",
-            "Gaps and the paper's claims per grid point (`sgeval.experiments.tables."
+            "Gaps and the paper's claims per grid point (`sgeval.paper.tables."
             "sweep_paper_rows`; for Table 5 the gap is the mean absolute difference over "
             "the 9 means and over the 9 stds).",
             "",
@@ -476,7 +447,7 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
     lines[1:1] = ["", *heading]
     if not isinstance(cfg, SweepConfig):
         lines += ["", "## Settings", "", *_settings_lines(cfg)]
-    lines += ["", "## Provenance", "", *_versions_lines(result)]
+    lines += ["", "## Provenance", "", *provenance_lines(result.out_dir)]
     lines += [
         f"Units: {len(result.units)} ({result.n_skipped} found finished, {result.n_run} run)."
     ]
@@ -486,9 +457,9 @@ def write_report(result: ExperimentResult, *, moving_average_window: int = 10) -
     return files
 
 
-def _claims_section(result: ExperimentResult, cfg: Table9Config) -> str:
-    """The claim tests of :mod:`sgeval.experiments.claims`, one row per option set."""
-    from sgeval.experiments.claims import claims_by_option_set, claims_markdown
+def _claims_section(result: RunResult, cfg: Table9Config) -> str:
+    """The claim tests of :mod:`sgeval.paper.claims`, one row per option set."""
+    from sgeval.paper.claims import claims_by_option_set, claims_markdown
 
     claims = claims_by_option_set(
         result.table("trials"),
@@ -505,9 +476,9 @@ def _claims_section(result: ExperimentResult, cfg: Table9Config) -> str:
     )
 
 
-def _diagnostic_figures(result: ExperimentResult, cfg: Table9Config) -> dict[str, Path]:
-    """The figures of :mod:`sgeval.experiments.diagnostics`, when the units recorded them."""
-    from sgeval.experiments import diagnostics
+def _diagnostic_figures(result: RunResult, cfg: Table9Config) -> dict[str, Path]:
+    """The figures of :mod:`sgeval.paper.diagnostics`, when the units recorded them."""
+    from sgeval.paper import diagnostics
 
     if not all("snapshots" in r.tables for r in result.results):
         return {}  # a run folder written before the diagnostics existed
@@ -532,9 +503,8 @@ def _diagnostic_figures(result: ExperimentResult, cfg: Table9Config) -> dict[str
     }
 
 
-def _phase_table(result: ExperimentResult) -> str:
+def _phase_table(result: RunResult) -> str:
     """Mean actions per trial and goal rate in the last 10% of each layout phase."""
-    from sgeval.experiments.tables import markdown_table
 
     cfg = _need(result, Table9Config)
     phases = [(1, min(cfg.switch_after, cfg.trials))]

@@ -1,0 +1,88 @@
+"""Helpers every run's report uses: figures, Markdown tables, moving averages and the
+provenance lines of a run folder.
+
+Figures are matplotlib ``Figure`` objects (no pyplot state), imported only when drawn;
+:func:`~sgeval.runs.store.save_figure` writes them atomically.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sgeval._validation import check_int
+from sgeval.runs.result import UnitResult
+
+__all__ = [
+    "actions_matrix",
+    "markdown_table",
+    "moving_average",
+    "new_figure",
+    "provenance_lines",
+]
+
+
+def new_figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
+    """A constrained-layout ``Figure`` of ``size`` inches and its ``rows x cols`` axes
+    (always a 2-D array)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A GitHub-flavoured Markdown table; numbers right-aligned.
+
+    Example:
+        >>> print(markdown_table(["a", "b"], [["x", 1]]))
+        | a | b |
+        |---|--:|
+        | x | 1 |
+    """
+    align = [
+        "--:" if rows and isinstance(rows[0][i], int | float) else "---" for i in range(len(header))
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def moving_average(x: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """Trailing moving average, same length as ``x`` (the first points average fewer).
+
+    Example:
+        >>> moving_average(np.array([1.0, 3.0, 5.0]), 2).tolist()
+        [1.0, 2.0, 4.0]
+    """
+    window = check_int("window", window, minimum=1)
+    x = np.asarray(x, dtype=np.float64)
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    idx = np.arange(1, x.shape[0] + 1)
+    lo = np.maximum(idx - window, 0)
+    return np.asarray((c[idx] - c[lo]) / (idx - lo), dtype=np.float64)
+
+
+def actions_matrix(
+    results: Sequence[UnitResult], method: str, seeds: Sequence[int]
+) -> NDArray[np.float64]:
+    """Actions per trial (episode) of ``method``: one row per seed of ``seeds``, read from
+    each unit's ``trials`` table (the units outside sweeps: one per method and seed)."""
+    by_seed = {r.seed: r for r in results if r.method == method}
+    return np.asarray([by_seed[s].tables["trials"]["actions"] for s in seeds], dtype=np.float64)
+
+
+def provenance_lines(out_dir: Path) -> list[str]:
+    """The package versions and the commit a run folder's ``config.json`` records, as two
+    Markdown lines (none when the folder has no ``config.json``)."""
+    path = Path(out_dir) / "config.json"
+    if not path.exists():
+        return []
+    data = json.loads(path.read_text())
+    vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
+    return [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
