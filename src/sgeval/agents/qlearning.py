@@ -201,12 +201,13 @@ class QLearningAgent:
         Raises:
             ConfigError: the shape or a hyper-parameter differs.
         """
-        keys = ("n_states", "n_actions", "alpha", "gamma", "epsilon", "q_init", "q", "rng")
+        scalars = ("n_states", "n_actions", *(f.name for f in fields(QLearningConfig)))
+        keys = (*scalars, "q", "rng")
         if not isinstance(state, Mapping) or set(state) != set(keys):
             raise ConfigError(
                 f"state_dict must be a dict with the keys {keys}, got {describe(state)}"
             )
-        for key in keys[:6]:
+        for key in scalars:
             value = state[key]
             if (
                 isinstance(value, bool)

@@ -151,10 +151,14 @@ def run_bench_unit(
     n = cfg.episodes_per_unit
     with tqdm(total=n, desc=unit.unit_id, disable=not progress, leave=False) as bar:
 
-        def step(k: int) -> None:
+        finished = 0
+
+        def step(_actions: int) -> None:  # called once per finished episode
+            nonlocal finished
+            finished += 1
             bar.update(1)
             if report is not None:
-                report(unit.unit_id, k + 1, final=k + 1 == n)
+                report(unit.unit_id, finished, final=finished == n)
 
         raw = run_episodes(_make_env(cfg), params, features=features, progress=step)
     actions = np.asarray(raw["episode_actions"], dtype=np.int64)
