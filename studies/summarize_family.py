@@ -18,11 +18,23 @@ from typing import Any
 import numpy as np
 
 from sgeval.envs.layouts import Layout
-from sgeval.experiments import load_experiment
-from sgeval.experiments.claims import CLAIMS, claims_by_option_set, claims_markdown
-from sgeval.experiments.store import read_unit
-from sgeval.experiments.tables import markdown_table
-from sgeval.experiments.units import make_grid
+
+try:  # the current layout of the package
+    from sgeval.paper import load_experiment
+    from sgeval.paper.claims import CLAIMS, claims_by_option_set, claims_markdown
+    from sgeval.paper.units import make_grid
+    from sgeval.runs.report import markdown_table
+    from sgeval.runs.store import read_unit
+except ImportError:  # the study's pinned commit (2eb4b57), before the runs/paper split
+    from sgeval.experiments import load_experiment  # type: ignore[no-redef]
+    from sgeval.experiments.claims import (  # type: ignore[no-redef]
+        CLAIMS,
+        claims_by_option_set,
+        claims_markdown,
+    )
+    from sgeval.experiments.store import read_unit  # type: ignore[no-redef]
+    from sgeval.experiments.tables import markdown_table  # type: ignore[no-redef]
+    from sgeval.experiments.units import make_grid  # type: ignore[no-redef]
 
 READINGS = ("A14-per-action", "A12-weight-0.5", "literal")
 LAYOUTS = (
