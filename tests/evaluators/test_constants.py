@@ -188,6 +188,27 @@ def test_every_non_default_reading_changes_the_output(rid: str, reading: str) ->
     assert np.max(np.abs(_fingerprint(method, base) - _fingerprint(method, changed))) > 1e-9
 
 
+@pytest.mark.parametrize(
+    ("rid", "name"),
+    [
+        ("A1", "fear_form"),
+        ("A3", "error_weights"),
+        ("A5", "magnitude_input"),
+        ("A6", "magnitude_form"),
+        ("A16", "curiosity_denominator"),
+    ],
+)
+def test_choice_entries_are_the_values_the_field_accepts(rid: str, name: str) -> None:
+    entry = REGISTER[rid]
+    assert entry.readings == {v: {name: v} for v in entry.readings}
+    c = constants_for(entry.methods[-1])()
+    for value in entry.readings:
+        assert getattr(c.replace(**{name: value}), name) == value
+    with pytest.raises(ConfigError, match=name) as exc:
+        c.replace(**{name: "bogus"})
+    assert all(repr(v) in str(exc.value) for v in entry.readings)
+
+
 def test_apply_reading_rejects_unknown_ids_and_readings() -> None:
     with pytest.raises(ConfigError, match="register_id") as exc:
         apply_reading(ProposedConstants(), "A99", "x")

@@ -3,18 +3,26 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Generic, TypeVar
+from typing import Any, ClassVar, Generic, TypedDict, TypeVar
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from numpy.typing import NDArray
 
 from sgeval._validation import check_choice, check_finite_scalar, check_int, check_positive
 from sgeval.envs.layouts import Cell, Layout, render
-from sgeval.envs.sensors import SIGNALS
+from sgeval.envs.sensors import SIGNALS, resolve_amplitudes, vibration_signal
 from sgeval.errors import ConfigError, InputError, LifecycleError, describe
 
-__all__ = ["CELL_COLOURS", "REWARD_MODES", "GridSensorEnv", "SensorEnv", "render_rgb"]
+__all__ = [
+    "CELL_COLOURS",
+    "REWARD_MODES",
+    "GridOptions",
+    "GridSensorEnv",
+    "SensorEnv",
+    "render_rgb",
+]
 
 REWARD_MODES = ("replace", "add")
 RENDER_MODES = ("ansi", "rgb_array")
@@ -46,16 +54,41 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
     """Base class: a layout, a position, sensor inputs per action, an episode lifecycle."""
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 4}  # noqa: RUF012
+    #: The zone letters whose amplitudes the env uses (keys of ``amplitudes``).
+    zones: ClassVar[str] = "sml"
 
     _layout: Layout
     cell: Cell | None
     steps: int
     _done: bool
 
-    def _init_sensor_args(self, n_inputs: Any, signal: Any, period: Any) -> None:
+    def _init_sensor_args(self, n_inputs: Any, signal: Any, period: Any, amplitudes: Any) -> None:
         self.n_inputs = check_int("n_inputs", n_inputs, minimum=1)
         self.signal = check_choice("signal", signal, SIGNALS)
         self.period = check_positive("period", period)
+        self.amplitudes = resolve_amplitudes(amplitudes, self.zones)
+
+    def _vibration(self, zone: str) -> NDArray[np.float64]:
+        """One action's Eq. 19 inputs in vibration zone ``zone`` (the env's signal)."""
+        return vibration_signal(
+            self.np_random,
+            self.amplitudes[zone],
+            self.n_inputs,
+            signal=self.signal,
+            period=self.period,
+        )
+
+    def _vibration_info(self) -> dict[str, Any]:
+        """The info of a vibration env at its current cell: ``sensor`` (that cell's
+        Eq. 19 inputs), ``vibration`` (its zone), ``cell`` and ``steps``."""
+        cell = self._current_cell()
+        zone = self._layout.vibration_at(cell)
+        return {
+            "sensor": self._vibration(zone),
+            "vibration": zone,
+            "cell": cell,
+            "steps": self.steps,
+        }
 
     def _init_render_mode(self, render_mode: Any) -> None:
         if render_mode is not None:
@@ -98,14 +131,53 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         return None
 
 
-class GridSensorEnv(SensorEnv[ObsT], Generic[ObsT]):
-    """Base class of the grid environments: Table 6's rewards and a step limit."""
+class GridOptions(TypedDict, total=False):
+    """The keyword arguments every grid environment takes (see :class:`GridSensorEnv`)."""
 
     goal_reward: float
     step_reward: float
     wall_reward: float
     reward_mode: str
     max_steps: int
+    n_inputs: int
+    amplitudes: Any
+    signal: str
+    period: float
+    render_mode: str | None
+
+
+class GridSensorEnv(SensorEnv[ObsT], Generic[ObsT]):
+    """Base class of the grid environments: Table 6's rewards, a step limit, four moves.
+
+    Its keyword arguments (:class:`GridOptions`) and their defaults are those of
+    :class:`~sgeval.envs.grid.VibrationGrid`; a subclass validates its layout first,
+    then calls this, then sets its observation space.
+    """
+
+    def __init__(
+        self,
+        *,
+        goal_reward: float = 2.0,
+        step_reward: float = -1.0,
+        wall_reward: float = -10.0,
+        reward_mode: str = "replace",
+        max_steps: int = 100,
+        n_inputs: int = 100,
+        amplitudes: Any = None,
+        signal: str = "iid",
+        period: float = 25.0,
+        render_mode: str | None = None,
+    ) -> None:
+        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = check_rewards(
+            goal_reward, step_reward, wall_reward, reward_mode
+        )
+        self.max_steps = check_max_steps(max_steps)
+        self._init_sensor_args(n_inputs, signal, period, amplitudes)
+        self._init_render_mode(render_mode)
+        self.action_space = spaces.Discrete(4)
+        self.cell: Cell | None = None
+        self.steps = 0
+        self._done = False
 
     def _grid_move(self, action: Any) -> tuple[Cell, bool, float, bool, bool]:
         """One move of a grid environment (one with the Table 6 rewards and ``max_steps``).

@@ -10,7 +10,6 @@ from gymnasium import spaces
 from sgeval._validation import check_finite_scalar
 from sgeval.envs._base import SensorEnv, check_max_steps, check_reset_options, check_reset_seed
 from sgeval.envs.layouts import CORRIDOR_DEFAULT, GRID_CHARS, Cell, LayoutError, as_layout
-from sgeval.envs.sensors import resolve_amplitudes, vibration_signal
 
 __all__ = ["VibrationCorridor"]
 
@@ -70,8 +69,7 @@ class VibrationCorridor(SensorEnv[np.int64]):
                 f"the goal (column {lay.goal[1]}): the agent can only move right"
             )
         self._layout = lay
-        self._init_sensor_args(n_inputs, signal, period)
-        self.amplitudes = resolve_amplitudes(amplitudes, "sml")
+        self._init_sensor_args(n_inputs, signal, period, amplitudes)
         distance = lay.goal[1] - lay.start[1]
         self.max_steps = distance if max_steps is None else check_max_steps(max_steps)
         self.step_reward = check_finite_scalar("step_reward", step_reward)
@@ -81,18 +79,6 @@ class VibrationCorridor(SensorEnv[np.int64]):
         self.cell: Cell | None = None
         self.steps = 0
         self._done = False
-
-    def _info(self) -> dict[str, Any]:
-        cell = self._current_cell()
-        zone = self._layout.vibration_at(cell)
-        sensor = vibration_signal(
-            self.np_random,
-            self.amplitudes[zone],
-            self.n_inputs,
-            signal=self.signal,
-            period=self.period,
-        )
-        return {"sensor": sensor, "vibration": zone, "cell": cell, "steps": self.steps}
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -104,7 +90,7 @@ class VibrationCorridor(SensorEnv[np.int64]):
         self.cell = self._layout.start
         self.steps = 0
         self._done = False
-        return np.int64(self.cell[1]), self._info()
+        return np.int64(self.cell[1]), self._vibration_info()
 
     def step(self, action: Any) -> tuple[np.int64, float, bool, bool, dict[str, Any]]:
         """Move one cell right; returns ``(obs, reward, terminated, truncated, info)``."""
@@ -114,4 +100,10 @@ class VibrationCorridor(SensorEnv[np.int64]):
         terminated = self.cell == self._layout.goal
         truncated = not terminated and self.steps >= self.max_steps
         self._done = terminated or truncated
-        return np.int64(self.cell[1]), self.step_reward, terminated, truncated, self._info()
+        return (
+            np.int64(self.cell[1]),
+            self.step_reward,
+            terminated,
+            truncated,
+            self._vibration_info(),
+        )

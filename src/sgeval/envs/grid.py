@@ -3,28 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from gymnasium import spaces
 
 from sgeval._validation import check_int
-from sgeval.envs._base import (
-    GridSensorEnv,
-    check_max_steps,
-    check_reset_options,
-    check_reset_seed,
-    check_rewards,
-)
+from sgeval.envs._base import GridOptions, GridSensorEnv, check_reset_options, check_reset_seed
 from sgeval.envs.layouts import (
     GRID_CHARS,
     GRID_LAYOUT_A,
     GRID_LAYOUT_B,
-    Cell,
     Layout,
     as_layout,
 )
-from sgeval.envs.sensors import resolve_amplitudes, vibration_signal
 from sgeval.errors import ConfigError, describe
 
 __all__ = ["VibrationGrid", "parse_layout_list"]
@@ -108,16 +100,7 @@ class VibrationGrid(GridSensorEnv[np.int64]):
         layouts: Any = None,
         *,
         switch_after: int = 400,
-        goal_reward: float = 2.0,
-        step_reward: float = -1.0,
-        wall_reward: float = -10.0,
-        reward_mode: str = "replace",
-        max_steps: int = 100,
-        n_inputs: int = 100,
-        amplitudes: Any = None,
-        signal: str = "iid",
-        period: float = 25.0,
-        render_mode: str | None = None,
+        **options: Unpack[GridOptions],
     ) -> None:
         if layouts is None:
             layouts = [
@@ -126,22 +109,12 @@ class VibrationGrid(GridSensorEnv[np.int64]):
             ]
         self.layouts = parse_layout_list(layouts)
         self.switch_after = check_int("switch_after", switch_after, minimum=1)
-        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = check_rewards(
-            goal_reward, step_reward, wall_reward, reward_mode
-        )
-        self.max_steps = check_max_steps(max_steps)
-        self._init_sensor_args(n_inputs, signal, period)
-        self.amplitudes = resolve_amplitudes(amplitudes, "sml")
-        self._init_render_mode(render_mode)
+        super().__init__(**options)
         height, width = self.layouts[0].shape
-        self.action_space = spaces.Discrete(4)
         self.observation_space = spaces.Discrete(height * width)
         self.trial = 0
         self.layout_index = 0
         self._layout = self.layouts[0]
-        self.cell: Cell | None = None
-        self.steps = 0
-        self._done = False
 
     def layout_for_trial(self, trial: int) -> int:
         """Index into :attr:`layouts` of the layout used in (1-based) trial ``trial``."""
@@ -149,22 +122,10 @@ class VibrationGrid(GridSensorEnv[np.int64]):
         return min((trial - 1) // self.switch_after, len(self.layouts) - 1)
 
     def _info(self, wall_hit: bool) -> dict[str, Any]:
-        cell = self._current_cell()
-        zone = self._layout.vibration_at(cell)
-        sensor = vibration_signal(
-            self.np_random,
-            self.amplitudes[zone],
-            self.n_inputs,
-            signal=self.signal,
-            period=self.period,
-        )
         return {
-            "sensor": sensor,
-            "vibration": zone,
-            "cell": cell,
+            **self._vibration_info(),
             "trial": self.trial,
             "layout_index": self.layout_index,
-            "steps": self.steps,
             "wall_hit": wall_hit,
         }
 

@@ -8,22 +8,16 @@ prediction-error curiosity never stops finding interesting; the design rationale
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
 from sgeval._validation import check_choice, check_int, check_positive
-from sgeval.envs._base import (
-    GridSensorEnv,
-    check_max_steps,
-    check_reset_options,
-    check_reset_seed,
-    check_rewards,
-)
+from sgeval.envs._base import GridOptions, GridSensorEnv, check_reset_options, check_reset_seed
 from sgeval.envs.layouts import NOISY_TV_CHARS, NOISY_TV_DEFAULT, Cell, as_layout
-from sgeval.envs.sensors import periodic_signal, resolve_amplitudes, vibration_signal
+from sgeval.envs.sensors import periodic_signal
 
 __all__ = ["NoisyTVGrid"]
 
@@ -72,34 +66,22 @@ class NoisyTVGrid(GridSensorEnv[Any]):
     ``vibration``), ``at_tv``, ``steps``, ``wall_hit``.
     """
 
+    zones: ClassVar[str] = "smlpT"
+
     def __init__(
         self,
         layout: Any = None,
         *,
-        goal_reward: float = 2.0,
-        step_reward: float = -1.0,
-        wall_reward: float = -10.0,
-        reward_mode: str = "replace",
-        max_steps: int = 100,
-        n_inputs: int = 100,
-        amplitudes: Any = None,
-        signal: str = "iid",
-        period: float = 25.0,
         learnable_period: float = 40.0,
         learnable_phase: str = "cell",
         n_tv_features: int = 8,
         tv_feature_scale: float = 1.0,
         obs_mode: str = "dict",
-        render_mode: str | None = None,
+        **options: Unpack[GridOptions],
     ) -> None:
         raw = NOISY_TV_DEFAULT if layout is None else layout
         self._layout = as_layout(raw, name="noisy_tv", allowed=NOISY_TV_CHARS)
-        (self.goal_reward, self.step_reward, self.wall_reward, self.reward_mode) = check_rewards(
-            goal_reward, step_reward, wall_reward, reward_mode
-        )
-        self.max_steps = check_max_steps(max_steps)
-        self._init_sensor_args(n_inputs, signal, period)
-        self.amplitudes = resolve_amplitudes(amplitudes, "smlpT")
+        super().__init__(**options)
         self.learnable_period = check_positive("learnable_period", learnable_period)
         self.learnable_phase = check_choice("learnable_phase", learnable_phase, LEARNABLE_PHASES)
         self.n_tv_features = check_int("n_tv_features", n_tv_features, minimum=0)
@@ -107,9 +89,7 @@ class NoisyTVGrid(GridSensorEnv[Any]):
             "tv_feature_scale", tv_feature_scale, allow_zero=True
         )
         self.obs_mode = check_choice("obs_mode", obs_mode, OBS_MODES)
-        self._init_render_mode(render_mode)
         n_cells = self._layout.n_cells
-        self.action_space = spaces.Discrete(4)
         self.observation_space: spaces.Space[Any]
         if self.obs_mode == "dict":
             self.observation_space = spaces.Dict(
@@ -122,10 +102,7 @@ class NoisyTVGrid(GridSensorEnv[Any]):
             )
         else:
             self.observation_space = spaces.Discrete(n_cells)
-        self.cell: Cell | None = None
-        self.steps = 0
         self._clock = 0
-        self._done = False
 
     @property
     def n_features(self) -> int:
@@ -141,9 +118,7 @@ class NoisyTVGrid(GridSensorEnv[Any]):
         elif zone == "T":
             out = amp * self.np_random.uniform(-1.0, 1.0, size=self.n_inputs)
         else:
-            out = vibration_signal(
-                self.np_random, amp, self.n_inputs, signal=self.signal, period=self.period
-            )
+            out = self._vibration(zone)
         self._clock += self.n_inputs
         return out
 

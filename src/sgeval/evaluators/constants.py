@@ -10,8 +10,9 @@ that lives on these constants, with its alternatives, and
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar, get_args, get_type_hints
 
 from sgeval._validation import (
     check_choice,
@@ -22,6 +23,9 @@ from sgeval._validation import (
     check_probability,
 )
 from sgeval.errors import ConfigError
+from sgeval.formulas.base import MagnitudeForm
+from sgeval.formulas.proposed import MAX_WINDOW, FearForm, WeightScheme
+from sgeval.formulas.prototype import CuriosityDenominator
 
 __all__ = [
     "REGISTER",
@@ -29,12 +33,15 @@ __all__ = [
     "PreviousConstants",
     "ProposedConstants",
     "PrototypeConstants",
+    "ReadingEntry",
     "RegisterEntry",
     "apply_reading",
     "constants_for",
 ]
 
 Method = Literal["previous", "prototype", "proposed"]
+#: A5: what Eq. 2 averages (the formulas take it as ``absolute: bool``).
+MagnitudeInput = Literal["abs", "signed"]
 
 
 @dataclass(frozen=True)
@@ -60,9 +67,9 @@ class CommonConstants:
     gamma_e: float | None = None
     """A10, Eq. 10: ``None`` averages the action's evaluations plainly (gamma_e = 1/n);
     a float in (0, 1] is a fixed exponential-average constant."""
-    magnitude_input: Literal["abs", "signed"] = "abs"
+    magnitude_input: MagnitudeInput = "abs"
     """A5, Eq. 2: ``"abs"`` averages ``|psi|``; ``"signed"`` averages ``psi`` as written."""
-    magnitude_form: Literal["divide", "multiply"] = "divide"
+    magnitude_form: MagnitudeForm = "divide"
     """A6, Eq. 1: divide by ``N * (max - delta)`` (steep) or multiply by it (shallow)."""
     no_change_tolerance: float = 0.0
     """A13, Eq. 8: inputs within this distance count as "no change"; 0 is exact equality."""
@@ -82,8 +89,8 @@ class CommonConstants:
         check_positive("d0", self.d0, allow_zero=True)
         if self.gamma_e is not None:
             check_interval("gamma_e", self.gamma_e, 0.0, 1.0, low_open=True)
-        check_choice("magnitude_input", self.magnitude_input, ("abs", "signed"))
-        check_choice("magnitude_form", self.magnitude_form, ("divide", "multiply"))
+        check_choice("magnitude_input", self.magnitude_input, get_args(MagnitudeInput))
+        check_choice("magnitude_form", self.magnitude_form, get_args(MagnitudeForm))
         check_positive("no_change_tolerance", self.no_change_tolerance, allow_zero=True)
 
     def replace(self: _C, **changes: Any) -> _C:
@@ -135,7 +142,7 @@ class PrototypeConstants(CommonConstants):
     """Eq. 18: the error magnitude at which fear crosses 0.5."""
     mF: float = 3.0
     """Eq. 18: steepness of the fear sigmoid, > 0."""
-    curiosity_denominator: Literal["2mC^2", "mC"] = "2mC^2"
+    curiosity_denominator: CuriosityDenominator = "2mC^2"
     """A16, Eq. 17: divide ``(|D| - pC)^2`` by ``2 mC^2`` (a Gaussian of width ``mC``) or
     by ``mC``; see :func:`sgeval.formulas.curiosity_prototype`."""
 
@@ -145,7 +152,9 @@ class PrototypeConstants(CommonConstants):
         check_positive("mC", self.mC)
         check_finite_scalar("pF", self.pF)
         check_positive("mF", self.mF)
-        check_choice("curiosity_denominator", self.curiosity_denominator, ("2mC^2", "mC"))
+        check_choice(
+            "curiosity_denominator", self.curiosity_denominator, get_args(CuriosityDenominator)
+        )
 
 
 @dataclass(frozen=True)
@@ -153,7 +162,7 @@ class ProposedConstants(CommonConstants):
     """The proposed method: curiosity and fear from ``D`` and ``dG``, Eqs. 12-16 (Table 8)."""
 
     b: int = 50
-    """Eq. 12: number of past errors averaged, in [1, 1_000_000]."""
+    """Eq. 12: number of past errors averaged, in [1, ``MAX_WINDOW``] (1_000_000)."""
     pC1: float = 1.0
     """Eq. 14: centre of the curiosity bump on ``|D|`` (A2)."""
     mC1: float = 1.0
@@ -168,9 +177,9 @@ class ProposedConstants(CommonConstants):
     """Eq. 15: width of the ``(D - dG)`` term, > 0."""
     mF2: float = 25.0
     """Eq. 15: width of the ``(D + dG)`` term, > 0."""
-    fear_form: Literal["multiplicative", "additive", "literal"] = "multiplicative"
+    fear_form: FearForm = "multiplicative"
     """A1, Eq. 15: see :func:`sgeval.formulas.fear`."""
-    error_weights: Literal["linear", "exponential"] = "linear"
+    error_weights: WeightScheme = "linear"
     """A3, Eq. 12: ``w_j = j`` or ``w_j = error_decay ** (m - j)``."""
     error_decay: float = 0.9
     """A3, Eq. 12: decay of the exponential weights, in (0, 1]."""
@@ -180,7 +189,7 @@ class ProposedConstants(CommonConstants):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_int("b", self.b, minimum=1, maximum=1_000_000)
+        check_int("b", self.b, minimum=1, maximum=MAX_WINDOW)
         check_finite_scalar("pC1", self.pC1)
         check_positive("mC1", self.mC1)
         check_finite_scalar("pC2", self.pC2)
@@ -188,8 +197,8 @@ class ProposedConstants(CommonConstants):
         check_probability("pF", self.pF)
         check_positive("mF1", self.mF1)
         check_positive("mF2", self.mF2)
-        check_choice("fear_form", self.fear_form, ("multiplicative", "additive", "literal"))
-        check_choice("error_weights", self.error_weights, ("linear", "exponential"))
+        check_choice("fear_form", self.fear_form, get_args(FearForm))
+        check_choice("error_weights", self.error_weights, get_args(WeightScheme))
         check_interval("error_decay", self.error_decay, 0.0, 1.0, low_open=True)
         if not isinstance(self.reset_error_window, bool):
             raise ConfigError(f"reset_error_window must be a bool, got {self.reset_error_window!r}")
@@ -209,8 +218,11 @@ def constants_for(method: str) -> type[CommonConstants]:
 
 
 @dataclass(frozen=True)
-class RegisterEntry:
-    """One entry of the ambiguity register that lives on the constants."""
+class ReadingEntry:
+    """One entry of the ambiguity register: named readings, each a set of field values.
+
+    :class:`RegisterEntry` (on the constants) extends it with the methods it concerns.
+    """
 
     id: str
     """Register id, e.g. ``"A1"``."""
@@ -220,25 +232,48 @@ class RegisterEntry:
     """Name of the default reading."""
     readings: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Reading name -> the field values it sets."""
+
+
+@dataclass(frozen=True)
+class RegisterEntry(ReadingEntry):
+    """One entry of the ambiguity register that lives on the constants."""
+
     methods: tuple[str, ...] = ("previous", "prototype", "proposed")
     """Methods whose constants carry these fields."""
+
+
+def _methods_carrying(names: set[str]) -> tuple[str, ...]:
+    """The methods whose constants have every field in ``names``."""
+    return tuple(m for m, c in _CLASSES.items() if names <= {f.name for f in dataclasses.fields(c)})
+
+
+def _entry(
+    register_id: str, question: str, default: str, readings: Mapping[str, Any]
+) -> RegisterEntry:
+    """An entry on the methods whose constants carry all the fields its readings set."""
+    names = {name for values in readings.values() for name in values}
+    return RegisterEntry(register_id, question, default, dict(readings), _methods_carrying(names))
+
+
+def _field_entry(
+    register_id: str, question: str, name: str, values: Mapping[str, Any] | None = None
+) -> RegisterEntry:
+    """An entry that sets the one field ``name``: reading -> value from ``values``, or, for
+    a ``Literal`` field, every value it allows under its own name. The default reading is
+    the one giving the field's default."""
+    cls = next(c for c in _CLASSES.values() if name in {f.name for f in dataclasses.fields(c)})
+    if values is None:
+        values = {v: v for v in get_args(get_type_hints(cls)[name])}
+    fld = next(f for f in dataclasses.fields(cls) if f.name == name)
+    default = next(r for r, v in values.items() if v == fld.default)
+    return _entry(register_id, question, default, {r: {name: v} for r, v in values.items()})
 
 
 REGISTER: dict[str, RegisterEntry] = {
     e.id: e
     for e in (
-        RegisterEntry(
-            "A1",
-            "form of Eq. 15",
-            "multiplicative",
-            {
-                "multiplicative": {"fear_form": "multiplicative"},
-                "additive": {"fear_form": "additive"},
-                "literal": {"fear_form": "literal"},
-            },
-            ("proposed",),
-        ),
-        RegisterEntry(
+        _field_entry("A1", "form of Eq. 15", "fear_form"),
+        _entry(
             "A2",
             "curiosity constants 'pC1, pC2, mC = 1.00, 1.00, 0.05, 0.05'",
             "split",
@@ -246,58 +281,29 @@ REGISTER: dict[str, RegisterEntry] = {
                 "split": {"pC1": 1.0, "mC1": 1.0, "pC2": 0.05, "mC2": 0.05},
                 "literal": {"pC1": 1.0, "mC1": 0.05, "pC2": 1.0, "mC2": 0.05},
             },
-            ("proposed",),
         ),
-        RegisterEntry(
-            "A3",
-            "weights w_j of Eq. 12",
-            "linear",
-            {
-                "linear": {"error_weights": "linear"},
-                "exponential": {"error_weights": "exponential"},
-            },
-            ("proposed",),
-        ),
-        RegisterEntry(
+        _field_entry("A3", "weights w_j of Eq. 12", "error_weights"),
+        _field_entry(
             "A4",
             "does the Eq. 12 window reset at a new action",
-            "stream",
-            {"stream": {"reset_error_window": False}, "per-action": {"reset_error_window": True}},
-            ("proposed",),
+            "reset_error_window",
+            {"stream": False, "per-action": True},
         ),
-        RegisterEntry(
-            "A5",
-            "mu in Eq. 2: mean of |psi| or of psi",
-            "abs",
-            {"abs": {"magnitude_input": "abs"}, "signed": {"magnitude_input": "signed"}},
+        _field_entry("A5", "mu in Eq. 2: mean of |psi| or of psi", "magnitude_input"),
+        _field_entry("A6", "Eq. 1: divide or multiply by N (max - delta)", "magnitude_form"),
+        _field_entry(
+            "A10", "gamma_e of Eq. 10", "gamma_e", {"mean": None, "ema-0.1": 0.1, "ema-0.01": 0.01}
         ),
-        RegisterEntry(
-            "A6",
-            "Eq. 1: divide or multiply by N (max - delta)",
-            "divide",
-            {"divide": {"magnitude_form": "divide"}, "multiply": {"magnitude_form": "multiply"}},
-        ),
-        RegisterEntry(
-            "A10",
-            "gamma_e of Eq. 10",
-            "mean",
-            {"mean": {"gamma_e": None}, "ema-0.1": {"gamma_e": 0.1}, "ema-0.01": {"gamma_e": 0.01}},
-        ),
-        RegisterEntry(
+        _field_entry(
             "A13",
             "the 'no change' test of Eq. 8",
-            "exact",
-            {"exact": {"no_change_tolerance": 0.0}, "tol-1e-3": {"no_change_tolerance": 1e-3}},
+            "no_change_tolerance",
+            {"exact": 0.0, "tol-1e-3": 1e-3},
         ),
-        RegisterEntry(
+        _field_entry(
             "A16",
             "the denominator of Eq. 17, '2 m C 2': 2 mC^2 or mC",
-            "2mC^2",
-            {
-                "2mC^2": {"curiosity_denominator": "2mC^2"},
-                "mC": {"curiosity_denominator": "mC"},
-            },
-            ("prototype",),
+            "curiosity_denominator",
         ),
     )
 }

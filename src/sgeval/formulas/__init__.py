@@ -25,49 +25,11 @@ Equation   Function                                     Module
 Eq. 6 is the predictor itself (:mod:`sgeval.predictors`).
 """
 
-from sgeval.formulas.base import (
-    action_mean,
-    evaluation_mean,
-    evaluation_mean_step,
-    habituation,
-    habituation_step,
-    integrate,
-    magnitude,
-    no_change_count_step,
-    predictability,
-    prediction_error,
-    reward,
-    time_variation,
-)
-from sgeval.formulas.proposed import (
-    average_prediction_error,
-    curiosity,
-    error_weights,
-    fear,
-    predictability_from_curiosity_fear,
-    prediction_error_change,
-)
+# Each module's __all__ is the one list of its equations; the package re-exports them.
+from sgeval.formulas import base, proposed
+from sgeval.formulas.base import *  # noqa: F403
+from sgeval.formulas.proposed import *  # noqa: F403
 from sgeval.formulas.prototype import curiosity_prototype, fear_prototype
 
-__all__ = [
-    "action_mean",
-    "average_prediction_error",
-    "curiosity",
-    "curiosity_prototype",
-    "error_weights",
-    "evaluation_mean",
-    "evaluation_mean_step",
-    "fear",
-    "fear_prototype",
-    "habituation",
-    "habituation_step",
-    "integrate",
-    "magnitude",
-    "no_change_count_step",
-    "predictability",
-    "predictability_from_curiosity_fear",
-    "prediction_error",
-    "prediction_error_change",
-    "reward",
-    "time_variation",
-]
+# The equations only (not the modules' constants such as CURIOSITY_DENOMINATORS).
+__all__ = [*base.__all__, *proposed.__all__, "curiosity_prototype", "fear_prototype"]

@@ -14,7 +14,7 @@ No function returns NaN for valid input.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +48,8 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+#: Ambiguity A6: the two readings of Eq. 1.
+MagnitudeForm = Literal["divide", "multiply"]
 
 
 def _f64(x: ArrayLike, name: str, *, min_ndim: int = 0, bound: float = math.inf) -> FloatArray:
@@ -60,7 +62,7 @@ def magnitude(
     *,
     max_value: float = 10.0,
     N: float = 0.08,
-    form: Literal["divide", "multiply"] = "divide",
+    form: MagnitudeForm = "divide",
 ) -> FloatArray:
     """Eq. 1: evaluation of the magnitude of the input, ``ES`` in [0, 1].
 
@@ -88,7 +90,7 @@ def magnitude(
     """
     max_value = check_finite_scalar("max_value", max_value)
     N = check_positive("N", N)
-    check_choice("form", form, ("divide", "multiply"))
+    check_choice("form", form, get_args(MagnitudeForm))
     mu_a, delta_a = _f64(mu, "mu"), _f64(delta, "delta")
     broadcast_shape(mu=mu_a, delta=delta_a)
     if np.any(delta_a > max_value):

@@ -10,10 +10,10 @@ and within ``+-MAX_DATA`` for the weighted mean of Eq. 12; else
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from sgeval._validation import (
     MAX_DATA,
@@ -27,6 +27,7 @@ from sgeval._validation import (
     check_probability,
 )
 from sgeval.errors import InputError
+from sgeval.formulas.base import FloatArray
 
 __all__ = [
     "average_prediction_error",
@@ -37,7 +38,6 @@ __all__ = [
     "prediction_error_change",
 ]
 
-FloatArray = NDArray[np.float64]
 WeightScheme = Literal["linear", "exponential"]
 FearForm = Literal["multiplicative", "additive", "literal"]
 
@@ -58,7 +58,7 @@ def error_weights(m: int, *, scheme: WeightScheme = "linear", decay: float = 0.9
         [0.25, 0.5, 1.0]
     """
     m = check_int("m", m, minimum=1, maximum=MAX_WINDOW)
-    check_choice("scheme", scheme, ("linear", "exponential"))
+    check_choice("scheme", scheme, get_args(WeightScheme))
     if scheme == "linear":
         return np.arange(1, m + 1, dtype=np.float64)
     decay = check_interval("decay", decay, 0.0, 1.0, low_open=True)
@@ -97,14 +97,17 @@ def prediction_error_change(P: ArrayLike, P_prev: ArrayLike) -> FloatArray:
         >>> float(prediction_error_change(0.5, 0.25))
         0.25
     """
-    p, q = _data("P", P), _data("P_prev", P_prev)
-    broadcast_shape(P=p, P_prev=q)
+    p, q = _data(P=P, P_prev=P_prev)
     with np.errstate(over="ignore", invalid="ignore"):
         return np.asarray(p - q)
 
 
-def _data(name: str, value: ArrayLike) -> FloatArray:
-    return as_bounded_array(name, value, bound=math.inf)
+def _data(**values: ArrayLike) -> tuple[FloatArray, ...]:
+    """The named data arguments as finite float64 arrays, in order; their shapes must
+    broadcast (else :class:`~sgeval.errors.InputError` naming them)."""
+    arrays = {name: as_bounded_array(name, v, bound=math.inf) for name, v in values.items()}
+    broadcast_shape(**arrays)
+    return tuple(arrays.values())
 
 
 def _bump(x: FloatArray, centre: float, width: float) -> FloatArray:
@@ -142,8 +145,7 @@ def curiosity(
     mC1 = check_positive("mC1", mC1)
     pC2 = check_finite_scalar("pC2", pC2)
     mC2 = check_positive("mC2", mC2)
-    d, g = _data("D", D), _data("dG", dG)
-    broadcast_shape(D=d, dG=g)
+    d, g = _data(D=D, dG=dG)
     a = _bump(np.abs(d), pC1, mC1)
     b = _bump(np.abs(g), pC2, mC2)
     return np.asarray(0.5 * a + 0.5 * b, dtype=np.float64)
@@ -185,9 +187,8 @@ def fear(
     pF = check_probability("pF", pF)
     mF1 = check_positive("mF1", mF1)
     mF2 = check_positive("mF2", mF2)
-    check_choice("form", form, ("multiplicative", "additive", "literal"))
-    d, g = _data("D", D), _data("dG", dG)
-    broadcast_shape(D=d, dG=g)
+    check_choice("form", form, get_args(FearForm))
+    d, g = _data(D=D, dG=dG)
     with np.errstate(over="ignore", under="ignore", invalid="ignore"):
         diff2 = (d - g) ** 2
         sum2 = (d + g) ** 2
@@ -210,7 +211,6 @@ def predictability_from_curiosity_fear(EC: ArrayLike, EF: ArrayLike) -> FloatArr
         >>> float(predictability_from_curiosity_fear(1.0, 0.5))
         0.75
     """
-    c, f = _data("EC", EC), _data("EF", EF)
-    broadcast_shape(EC=c, EF=f)
+    c, f = _data(EC=EC, EF=EF)
     with np.errstate(over="ignore"):  # inf at worst, for huge finite input
         return np.asarray(0.5 * (c + f))

@@ -4,9 +4,10 @@ from the magnitude of the prediction error alone (no trend)."""
 from __future__ import annotations
 
 import math
+from typing import Literal, get_args
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.special import expit
 
 from sgeval._validation import (
@@ -15,13 +16,14 @@ from sgeval._validation import (
     check_finite_scalar,
     check_positive,
 )
+from sgeval.formulas.base import FloatArray
 
 __all__ = ["CURIOSITY_DENOMINATORS", "curiosity_prototype", "fear_prototype"]
 
-FloatArray = NDArray[np.float64]
 
 #: Readings of the denominator of Eq. 17 (ambiguity A16).
-CURIOSITY_DENOMINATORS = ("2mC^2", "mC")
+CuriosityDenominator = Literal["2mC^2", "mC"]
+CURIOSITY_DENOMINATORS: tuple[str, ...] = get_args(CuriosityDenominator)
 
 
 def curiosity_prototype(

@@ -13,6 +13,7 @@ import itertools
 from collections.abc import Iterator, Mapping
 from typing import Any
 
+from sgeval._validation import check_choice
 from sgeval.errors import ConfigError, describe
 from sgeval.rewards.base import check_state_keys
 
@@ -21,6 +22,7 @@ __all__ = [
     "build_encoder",
     "build_mlp",
     "build_nature_cnn",
+    "check_encoder",
     "clone_state",
     "deterministic",
     "image_layout",
@@ -152,6 +154,22 @@ def image_layout(obs_shape: tuple[int, ...]) -> tuple[int, int, int, bool]:
             f"(minigrid.wrappers.RGBImgPartialObsWrapper)"
         )
     return c, h, w, channels_last
+
+
+def check_encoder(encoder: Any, obs_encoder: Any, obs_shape: tuple[int, ...]) -> str:
+    """Validate the ``encoder`` argument of ICM and RND (one of :data:`ENCODERS`).
+
+    Raises:
+        ConfigError: for another value, or ``"cnn"`` with an ``obs_encoder`` (the CNN
+            reads the raw image) or on observations that are no image
+            (:func:`image_layout`).
+    """
+    kind = check_choice("encoder", encoder, ENCODERS)
+    if kind == "cnn":
+        if obs_encoder is not None:
+            raise ConfigError("encoder='cnn' reads the raw image: it cannot take obs_encoder")
+        image_layout(obs_shape)
+    return kind
 
 
 def build_nature_cnn(obs_shape: tuple[int, ...], head: list[int], generator: Any) -> Any:

@@ -14,7 +14,7 @@ import abc
 import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,7 +23,7 @@ from sgeval._validation import check_finite_scalar, check_int, check_interval
 from sgeval.errors import ConfigError, InputError, LifecycleError, SGEvalError, describe
 from sgeval.rewards.moments import RunningMoments, moments_std, update_moments
 
-__all__ = ["IntrinsicReward", "TransitionBatch", "check_state_keys", "draw_seed"]
+__all__ = ["IntrinsicReward", "RewardOptions", "TransitionBatch", "check_state_keys", "draw_seed"]
 
 
 def _as_float_array(name: str, value: Any) -> NDArray[np.float64]:
@@ -281,6 +281,14 @@ def check_state_keys(field: str, state: Any, keys: Sequence[str]) -> None:
             f"{field} must be a dict with the keys {tuple(keys)}: "
             f"missing {missing!r:.200}, unexpected {unexpected!r:.200}"
         )
+
+
+class RewardOptions(TypedDict, total=False):
+    """The keyword options every module passes on to :class:`IntrinsicReward`."""
+
+    weight: float
+    decay: float
+    normalize: bool
 
 
 class IntrinsicReward(abc.ABC):

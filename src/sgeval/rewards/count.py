@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sgeval.errors import ConfigError, InputError, describe
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
+from sgeval.rewards.base import IntrinsicReward, RewardOptions, TransitionBatch, check_state_keys
 
 __all__ = ["CountReward", "default_key"]
 
@@ -58,11 +58,9 @@ class CountReward(IntrinsicReward):
         self,
         *,
         key: Callable[[Any], Hashable] | None = None,
-        weight: float = 1.0,
-        decay: float = 0.0,
-        normalize: bool = False,
+        **options: Unpack[RewardOptions],
     ) -> None:
-        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        super().__init__(**options)
         if key is not None and not callable(key):
             raise ConfigError(f"key must be callable, got {describe(key)}")
         self.key = key

@@ -3,25 +3,24 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sgeval._validation import check_choice, check_int, check_positive, check_probability
+from sgeval._validation import check_int, check_positive, check_probability
 from sgeval.errors import ConfigError, describe
 from sgeval.rewards._encoding import ActionEncoder, ObsEncoder
 from sgeval.rewards._torch import (
-    ENCODERS,
     build_encoder,
     build_mlp,
+    check_encoder,
     clone_state,
     deterministic,
-    image_layout,
     import_torch,
     load_torch_state,
 )
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
+from sgeval.rewards.base import IntrinsicReward, RewardOptions, TransitionBatch, check_state_keys
 
 __all__ = ["ICMReward"]
 
@@ -89,11 +88,9 @@ class ICMReward(IntrinsicReward):
         encoded_dim: int | None = None,
         encoder: str = "mlp",
         detach_forward: bool = False,
-        weight: float = 1.0,
-        decay: float = 0.0,
-        normalize: bool = False,
+        **options: Unpack[RewardOptions],
     ) -> None:
-        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        super().__init__(**options)
         self._obs_enc = ObsEncoder(observation_space, obs_encoder, encoded_dim)
         self._act_enc = ActionEncoder(action_space)
         self.observation_space = observation_space
@@ -106,11 +103,7 @@ class ICMReward(IntrinsicReward):
         self.n_epochs = check_int("n_epochs", n_epochs, minimum=1)
         self.obs_encoder = obs_encoder
         self.encoded_dim = encoded_dim
-        self.encoder = check_choice("encoder", encoder, ENCODERS)
-        if self.encoder == "cnn":
-            if obs_encoder is not None:
-                raise ConfigError("encoder='cnn' reads the raw image: it cannot take obs_encoder")
-            image_layout(self._obs_enc.obs_shape)
+        self.encoder = check_encoder(encoder, obs_encoder, self._obs_enc.obs_shape)
         if not isinstance(detach_forward, bool | np.bool_):
             raise ConfigError(f"detach_forward must be a bool, got {describe(detach_forward)}")
         self.detach_forward = bool(detach_forward)

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sgeval._validation import (
     as_finite_array,
-    check_choice,
     check_int,
     check_interval,
     check_positive,
@@ -18,14 +17,13 @@ from sgeval._validation import (
 from sgeval.errors import ConfigError, InputError, describe
 from sgeval.rewards._encoding import ObsEncoder
 from sgeval.rewards._torch import (
-    ENCODERS,
     build_encoder,
+    check_encoder,
     clone_state,
     deterministic,
-    image_layout,
     load_torch_state,
 )
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
+from sgeval.rewards.base import IntrinsicReward, RewardOptions, TransitionBatch, check_state_keys
 from sgeval.rewards.moments import (
     PRIOR_COUNT,
     RunningMoments,
@@ -100,11 +98,10 @@ class RNDReward(IntrinsicReward):
         encoded_dim: int | None = None,
         encoder: str = "mlp",
         gamma: float = 0.99,
-        weight: float = 1.0,
-        decay: float = 0.0,
-        normalize: bool = True,
+        **options: Unpack[RewardOptions],
     ) -> None:
-        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        defaults: RewardOptions = {"normalize": True}  # as Burda et al. (2018) do
+        super().__init__(**(defaults | options))
         self._obs_enc = ObsEncoder(observation_space, obs_encoder, encoded_dim)
         self.observation_space = observation_space
         self.feature_dim = check_int("feature_dim", feature_dim, minimum=1)
@@ -117,11 +114,7 @@ class RNDReward(IntrinsicReward):
         self.obs_clip = check_positive("obs_clip", obs_clip)
         self.obs_encoder = obs_encoder
         self.encoded_dim = encoded_dim
-        self.encoder = check_choice("encoder", encoder, ENCODERS)
-        if self.encoder == "cnn":
-            if obs_encoder is not None:
-                raise ConfigError("encoder='cnn' reads the raw image: it cannot take obs_encoder")
-            image_layout(self._obs_enc.obs_shape)
+        self.encoder = check_encoder(encoder, obs_encoder, self._obs_enc.obs_shape)
         self.gamma = check_interval("gamma", gamma, 0.0, 1.0)
         self._returns: NDArray[np.float64] | None = None
         self._target: Any = None

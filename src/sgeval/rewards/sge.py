@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_int
 from sgeval.errors import ConfigError, InputError, describe
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch, check_state_keys
+from sgeval.rewards.base import IntrinsicReward, RewardOptions, TransitionBatch, check_state_keys
 
 __all__ = ["SGEReward"]
 
@@ -69,11 +69,9 @@ class SGEReward(IntrinsicReward):
         sensor_key: str = "sensor",
         sensor_fn: Callable[[Any, Mapping[str, Any]], Any] | None = None,
         n_sensors: int = 1,
-        weight: float = 1.0,
-        decay: float = 0.0,
-        normalize: bool = False,
+        **options: Unpack[RewardOptions],
     ) -> None:
-        super().__init__(weight=weight, decay=decay, normalize=normalize)
+        super().__init__(**options)
         from sgeval.evaluators import METHODS, constants_for
         from sgeval.predictors import PREDICTORS, check_predictor
 
@@ -213,12 +211,15 @@ class SGEReward(IntrinsicReward):
         try:
             for t, e, R, rec in self._evaluate(todo):
                 records[e] = rec
-                recs = rec if isinstance(rec, list) else [rec]  # one per sensor
                 comps["R"][t, e] = R
-                comps["E"][t, e] = np.mean([r.E for r in recs])
                 # EC/EF are all NaN for "previous": plain mean keeps the NaN, no warning.
-                comps["curiosity"][t, e] = np.mean([r.EC for r in recs])
-                comps["fear"][t, e] = np.mean([r.EF for r in recs])
+                if isinstance(rec, list):  # one per sensor
+                    E, EC, EF = (np.mean([getattr(r, k) for r in rec]) for k in ("E", "EC", "EF"))
+                else:  # the same sums as np.mean([rec.E]), without the list
+                    E, EC, EF = rec.E.mean(), rec.EC.mean(), rec.EF.mean()
+                comps["E"][t, e] = E
+                comps["curiosity"][t, e] = EC
+                comps["fear"][t, e] = EF
                 comps["fear_strength"][t, e] = 1.0 - comps["fear"][t, e]
         except BaseException:
             for ev, st in zip(self._evaluators, saved, strict=True):

@@ -14,6 +14,7 @@ __all__ = [
     "check_encodable",
     "flatten_single",
     "flatten_vector",
+    "module_obs",
     "module_observation_space",
     "needs_flatten",
     "unencodable_subspace",
@@ -92,6 +93,15 @@ def flatten_single(space: spaces.Space[Any], obs: Any) -> Any:
     if needs_flatten(space):
         return np.asarray(spaces.flatten(space, obs))
     return np.array(obs, copy=True)
+
+
+def module_obs(space: spaces.Space[Any], obs: Any, reads_observations: bool) -> Any:
+    """One observation of ``space`` as a module sees it (a copy): flattened
+    (:func:`flatten_single`) for a module that reads observations; for one that does
+    not (SGE), an array observation as it is, a structured one as the placeholder 0.0."""
+    if reads_observations:
+        return flatten_single(space, obs)
+    return np.float64(0.0) if needs_flatten(space) else np.array(obs, copy=True)
 
 
 def flatten_vector(

@@ -5,22 +5,25 @@ from __future__ import annotations
 import inspect
 import weakref
 from collections.abc import Callable
-from typing import Any, SupportsFloat
+from typing import Any, SupportsFloat, TypedDict, Unpack
 
 import gymnasium as gym
 import numpy as np
+from numpy.typing import NDArray
 
 from sgeval._validation import check_finite_scalar, check_int
 from sgeval.errors import ConfigError, LifecycleError, describe
 from sgeval.rewards.base import IntrinsicReward, TransitionBatch
-from sgeval.wrappers._obs import (
-    check_encodable,
-    flatten_single,
-    module_observation_space,
-    needs_flatten,
-)
+from sgeval.wrappers._obs import check_encodable, module_obs, module_observation_space
 
-__all__ = ["IntrinsicRewardWrapper", "bind_module", "build_module", "check_wrapper_args"]
+__all__ = [
+    "IntrinsicRewardWrapper",
+    "ModuleHost",
+    "WrapperOptions",
+    "bind_module",
+    "build_module",
+    "check_wrapper_args",
+]
 
 ModuleSpec = IntrinsicReward | type[IntrinsicReward] | Callable[[], IntrinsicReward]
 
@@ -111,7 +114,72 @@ def check_wrapper_args(
     return check_finite_scalar("weight", weight), check_int("update_every", update_every, minimum=1)
 
 
-class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+class WrapperOptions(TypedDict, total=False):
+    """The keyword options of both wrappers (see :class:`IntrinsicRewardWrapper`)."""
+
+    update_every: int
+    sensor_key: str
+    reseed_module: bool
+
+
+class ModuleHost:
+    """The module side both wrappers share: build, validate and bind the module, reset
+    it, and feed it one batch per step (updating it every ``update_every`` batches)."""
+
+    module: IntrinsicReward
+    weight: float
+    update_every: int
+    sensor_key: str
+    reseed_module: bool
+    _pending: list[TransitionBatch]
+
+    def _attach(
+        self,
+        module: ModuleSpec,
+        observation_space: Any,
+        action_space: Any,
+        weight: Any,
+        *,
+        update_every: int = 1,
+        sensor_key: str = "sensor",
+        reseed_module: bool = True,
+    ) -> None:
+        """Build the module on one env's spaces, validate the options and bind it here."""
+        built = build_module(module, observation_space, action_space)
+        self.weight, self.update_every = check_wrapper_args(
+            built, weight, update_every, sensor_key, reseed_module
+        )
+        if built.reads_observations:
+            check_encodable(observation_space, type(built).__name__)
+        bind_module(built, self)
+        self.module = built
+        self.sensor_key = sensor_key
+        self.reseed_module = reseed_module
+        self._pending = []
+
+    def _reset_module(self, seed: int | None, n_envs: int) -> None:
+        """Reset the module if it never was, or on a seeded reset with ``reseed_module``."""
+        if not self.module.ready or (seed is not None and self.reseed_module):
+            self.module.reset(seed, n_envs=n_envs)
+            self._pending = []
+
+    def _feed(
+        self, batch: TransitionBatch
+    ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+        """The module's rewards and components of ``batch``; once ``update_every`` batches
+        are pending, one ``module.update`` on all of them."""
+        rewards = self.module.compute(batch)
+        components = dict(self.module.components)
+        self._pending.append(batch)
+        if len(self._pending) >= self.update_every:
+            self.module.update(TransitionBatch.concatenate(self._pending))
+            self._pending = []
+        return rewards, components
+
+
+class IntrinsicRewardWrapper(
+    gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs, ModuleHost
+):
     """Adds ``weight * module.compute(transition)`` to every reward of a ``gymnasium.Env``.
 
     ``module`` is an :class:`~sgeval.rewards.IntrinsicReward` instance, or a class or
@@ -170,50 +238,25 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
         env: gym.Env[Any, Any],
         module: ModuleSpec,
         weight: float = 1.0,
-        *,
-        update_every: int = 1,
-        sensor_key: str = "sensor",
-        reseed_module: bool = True,
+        **options: Unpack[WrapperOptions],
     ) -> None:
-        gym.utils.RecordConstructorArgs.__init__(
-            self,
-            module=module,
-            weight=weight,
-            update_every=update_every,
-            sensor_key=sensor_key,
-            reseed_module=reseed_module,
-        )
+        gym.utils.RecordConstructorArgs.__init__(self, module=module, weight=weight, **options)
         gym.Wrapper.__init__(self, env)
-        built = build_module(module, env.observation_space, env.action_space)
-        self.weight, self.update_every = check_wrapper_args(
-            built, weight, update_every, sensor_key, reseed_module
-        )
-        if built.reads_observations:
-            check_encodable(env.observation_space, type(built).__name__)
-        bind_module(built, self)
-        self.module = built
-        self.sensor_key = sensor_key
-        self.reseed_module = reseed_module
+        self._attach(module, env.observation_space, env.action_space, weight, **options)
         self._obs: Any = None
-        self._pending: list[TransitionBatch] = []
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Reset the env (and the module: see the class docstring)."""
         obs, info = self.env.reset(seed=seed, options=options)
-        if not self.module.ready or (seed is not None and self.reseed_module):
-            self.module.reset(seed, n_envs=1)
-            self._pending = []
+        self._reset_module(seed, 1)
         self._obs = self._module_obs(obs)
         return obs, info
 
     def _module_obs(self, obs: Any) -> Any:
         """``obs`` as the module sees it (see the class docstring)."""
-        space = self.env.observation_space
-        if self.module.reads_observations:
-            return flatten_single(space, obs)
-        return np.float64(0.0) if needs_flatten(space) else np.array(obs, copy=True)
+        return module_obs(self.env.observation_space, obs, self.module.reads_observations)
 
     def close(self) -> None:
         """Close the env and free the module for another wrapper."""
@@ -236,12 +279,9 @@ class IntrinsicRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCo
             sensors,
             env_next_obs=next_obs,
         )
-        intrinsic = self.weight * float(self.module.compute(batch)[0, 0])
-        components = {key: float(val[0, 0]) for key, val in self.module.components.items()}
-        self._pending.append(batch)
-        if len(self._pending) >= self.update_every:
-            self.module.update(TransitionBatch.concatenate(self._pending))
-            self._pending = []
+        rewards, comps = self._feed(batch)
+        intrinsic = self.weight * float(rewards[0, 0])
+        components = {key: float(val[0, 0]) for key, val in comps.items()}
         self._obs = batch.next_obs[0, 0]
         info = dict(info)
         info["intrinsic"] = intrinsic

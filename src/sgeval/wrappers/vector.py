@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
@@ -11,15 +11,9 @@ from gymnasium.vector.utils import iterate
 from numpy.typing import NDArray
 
 from sgeval.errors import ConfigError, LifecycleError, describe
-from sgeval.rewards.base import IntrinsicReward, TransitionBatch
-from sgeval.wrappers._obs import check_encodable, flatten_single, flatten_vector, needs_flatten
-from sgeval.wrappers.single import (
-    ModuleSpec,
-    bind_module,
-    build_module,
-    check_wrapper_args,
-    release_module,
-)
+from sgeval.rewards.base import TransitionBatch
+from sgeval.wrappers._obs import flatten_vector, module_obs, needs_flatten
+from sgeval.wrappers.single import ModuleHost, ModuleSpec, WrapperOptions, release_module
 
 __all__ = ["VectorIntrinsicRewardWrapper", "unbatch_info"]
 
@@ -47,7 +41,7 @@ def unbatch_info(infos: Mapping[str, Any], index: int, n_envs: int) -> dict[str,
     return out
 
 
-class VectorIntrinsicRewardWrapper(VectorWrapper):
+class VectorIntrinsicRewardWrapper(VectorWrapper, ModuleHost):
     """Adds ``weight * module.compute(transitions)`` to the rewards of a ``VectorEnv``.
 
     Each step builds a ``(1, n_envs)`` batch of the transitions of all envs, computes
@@ -116,29 +110,18 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
         env: VectorEnv[Any, Any, Any],
         module: ModuleSpec,
         weight: float = 1.0,
-        *,
-        update_every: int = 1,
-        sensor_key: str = "sensor",
-        reseed_module: bool = True,
+        **options: Unpack[WrapperOptions],
     ) -> None:
         if not isinstance(env, VectorEnv):
             raise ConfigError(f"env must be a gymnasium.vector.VectorEnv, got {describe(env)}")
-        built = build_module(module, env.single_observation_space, env.single_action_space)
-        self.weight, self.update_every = check_wrapper_args(
-            built, weight, update_every, sensor_key, reseed_module
+        self._attach(
+            module, env.single_observation_space, env.single_action_space, weight, **options
         )
-        if built.reads_observations:
-            check_encodable(env.single_observation_space, type(built).__name__)
-        bind_module(built, self)
         super().__init__(env)
-        self.module: IntrinsicReward = built
-        self.sensor_key = sensor_key
-        self.reseed_module = reseed_module
         mode = env.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
         self.autoreset_mode = mode if isinstance(mode, AutoresetMode) else AutoresetMode(mode)
         self._obs: NDArray[Any] | None = None
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
-        self._pending: list[TransitionBatch] = []
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -146,10 +129,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
         """Reset the envs (and the module: see the class docstring)."""
         obs, infos = self.env.reset(seed=seed, options=options)  # type: ignore[arg-type]
         first_seed = seed[0] if isinstance(seed, list | tuple) and seed else seed
-        seeded = first_seed is not None
-        if not self.module.ready or (seeded and self.reseed_module):
-            self.module.reset(first_seed, n_envs=self.num_envs)  # type: ignore[arg-type]
-            self._pending = []
+        self._reset_module(first_seed, self.num_envs)  # type: ignore[arg-type]
         arr = self._module_obs(obs)
         mask = None if options is None else options.get("reset_mask")
         if mask is not None and self._obs is not None:
@@ -190,12 +170,9 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
             valid=valid[None],
             env_next_obs=[env_next],
         )
-        intrinsic = self.weight * self.module.compute(batch)[0]
-        components = {key: val[0] for key, val in self.module.components.items()}
-        self._pending.append(batch)
-        if len(self._pending) >= self.update_every:
-            self.module.update(TransitionBatch.concatenate(self._pending))
-            self._pending = []
+        rewards_in, comps = self._feed(batch)
+        intrinsic = self.weight * rewards_in[0]
+        components = {key: val[0] for key, val in comps.items()}
         self._obs = module_next
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             self._autoreset = np.logical_or(terminations, truncations)
@@ -220,10 +197,7 @@ class VectorIntrinsicRewardWrapper(VectorWrapper):
 
     def _module_obs_single(self, obs: Any) -> Any:
         """One sub-env's observation as the module sees it."""
-        space = self.single_observation_space
-        if self.module.reads_observations:
-            return flatten_single(space, obs)
-        return np.float64(0.0) if needs_flatten(space) else np.array(obs, copy=True)
+        return module_obs(self.single_observation_space, obs, self.module.reads_observations)
 
     def close(self, **kwargs: Any) -> None:
         """Close the envs and free the module for another wrapper."""
