@@ -7,7 +7,12 @@ is ``BatchedSensorEvaluator.evaluate_actions`` (one thread per core, the
 compiled loops release the GIL).  The two take turns step by step, so load on
 the machine hits both alike; the results are checked to be equal bit for bit.
 
-    python benchmarks/bench_batched.py [--envs 16] [--steps 30] [--repeats 3]
+    python benchmarks/bench_batched.py [--envs 16] [--steps 30] [--repeats 3] [--split]
+
+``--split`` first splits one thread's CPU time per action (``time.thread_time``, so
+other load on the machine does not count) into the compiled calls that release the
+GIL (the SVR engine's per-action loop and the evaluator's recursion kernel, their
+numba dispatch included) and the rest, which holds it and caps the speed-up.
 """
 
 from __future__ import annotations
@@ -15,6 +20,8 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +39,52 @@ def evaluators(n: int, engine: str) -> list[SensorEvaluator]:
     ]
 
 
+def gil_split(engine: str, n_envs: int, steps: int, seed: int) -> None:
+    """Print the GIL-held and GIL-free thread CPU per action of the env-by-env loop."""
+    import sgeval.evaluators._kernel as kernel_mod
+    from sgeval.predictors._numba import engine as engine_mod
+
+    inside = [0.0]
+
+    def timed(fn: Callable[..., Any]) -> Callable[..., Any]:
+        def call(*args: Any) -> Any:
+            t0 = time.thread_time()
+            try:
+                return fn(*args)
+            finally:
+                inside[0] += time.thread_time() - t0
+
+        return call
+
+    patched = [(engine_mod, "run"), (kernel_mod, "stream_kernel")]
+    originals = [getattr(mod, name) for mod, name in patched]
+    rng = np.random.default_rng(seed)
+    evs = evaluators(n_envs, engine)
+    for ev in evs:  # compile / load caches
+        ev.evaluate_action(rng.uniform(-1, 1, 100))
+    for (mod, name), fn in zip(patched, originals, strict=True):
+        setattr(mod, name, timed(fn))
+    try:
+        held = []
+        for _ in range(3):
+            inside[0] = 0.0
+            t0 = time.thread_time()
+            for _ in range(steps):
+                for e, ev in enumerate(evs):
+                    ev.evaluate_action(AMPLITUDES[e % 3] * rng.uniform(-1, 1, 100))
+            total = (time.thread_time() - t0) / (steps * n_envs)
+            free = inside[0] / (steps * n_envs)
+            held.append((total - free, total))
+    finally:
+        for (mod, name), fn in zip(patched, originals, strict=True):
+            setattr(mod, name, fn)
+    gil, total = sorted(held)[1]  # the median of 3
+    print(
+        f"  {engine:5} per action: CPU {total * 1e6:7.0f} us, GIL-held {gil * 1e6:5.0f} us "
+        f"({gil / total:.1%}), compiled without the GIL {(total - gil) * 1e6:7.0f} us"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--envs", type=int, default=16)
@@ -39,8 +92,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--engines", nargs="+", default=["exact", "fast"])
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--split", action="store_true", help="first print the GIL-held share of an action"
+    )
     args = parser.parse_args(argv)
     print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    if args.split:
+        print("GIL-held vs compiled thread CPU, env-by-env loop (10 steps):")
+        for engine in args.engines:
+            gil_split(engine, args.envs, 10, args.seed)
     print(f"{os.cpu_count()} cores; {args.envs} envs, {args.steps} steps x 100 inputs per repeat")
     worst = np.inf
     for engine in args.engines:

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sgeval.errors import ConfigError, InputError, LifecycleError
+from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError
 from sgeval.evaluators import BatchedSensorEvaluator, SensorEvaluator
 from sgeval.predictors import make_predictor
 
@@ -154,3 +154,75 @@ def test_sge_reward_with_several_envs_equals_the_loop() -> None:
                 R, rec = ref[e].evaluate_action(sensors[t, e])
                 assert module.components["R"][t, e] == R
                 assert module.components["E"][t, e] == np.mean(rec.E)
+
+
+class FailingPredictor:
+    """A predictor whose forecast is NaN, or that raises ``exc``."""
+
+    def __init__(self, name: str, exc: BaseException | None = None) -> None:
+        self.name, self.exc = name, exc
+
+    def reset(self) -> None:
+        pass
+
+    def predict_next(self) -> float:
+        if self.exc is not None:
+            raise self.exc
+        return float("nan")
+
+    def update(self, psi: float) -> None:
+        pass
+
+    def __repr__(self) -> str:
+        return self.name
+
+
+def test_failures_raise_the_first_in_evaluator_order() -> None:
+    evs = make("proposed", "last", None, 6)
+    for e in (4, 2):
+        evs[e] = SensorEvaluator("proposed", predictor=FailingPredictor(f"failing{e}"))
+    ref = make("proposed", "last", None, 6)
+    row = [np.linspace(-1.0, 1.0, 10 + e) for e in range(6)]
+    with BatchedSensorEvaluator(evs, jobs=2) as batch:
+        for _ in range(2):  # the second call orders the work by the first one's times
+            with pytest.raises(PredictorError, match="failing2"):
+                batch.evaluate_actions(row)
+            for e in (0, 1, 3, 5):  # the others evaluated their actions
+                ref[e].evaluate_action(row[e])
+                assert evs[e].n_actions == ref[e].n_actions
+                assert evs[e].state_dict()["mu_E"] == ref[e].state_dict()["mu_E"]
+            assert evs[2].n_actions == evs[4].n_actions == 0
+            assert not evs[2].in_action and not evs[4].in_action
+
+
+def test_an_interrupt_stops_and_leaves_unstarted_evaluators_unchanged() -> None:
+    n = 8
+    evs = make("proposed", "svr", "fast", n)
+    evs[1] = SensorEvaluator("proposed", predictor=FailingPredictor("ctrl-c", KeyboardInterrupt()))
+    row = [np.linspace(-1.0, 1.0, 50) for _ in range(n)]
+    batch = BatchedSensorEvaluator(evs, jobs=2)
+    with pytest.raises(KeyboardInterrupt):
+        batch.evaluate_actions(row)
+    assert evs[1].n_actions == 0 and not evs[1].in_action
+    ref = make("proposed", "svr", "fast", 1)[0]
+    ref.evaluate_action(row[0])
+    for e in range(n):
+        if e == 1:
+            continue
+        assert evs[e].n_actions in (0, 1)  # evaluated in full, or not started
+        assert not evs[e].in_action
+        if evs[e].n_actions == 1:
+            assert evs[e].state_dict()["mu_E"] == ref.state_dict()["mu_E"]
+    # the batch stays usable: the others evaluate their next action
+    evs[1].predictor = make_predictor("last")
+    out = batch.evaluate_actions(row)
+    assert all(o is not None for o in out)
+    batch.close()
+
+
+def test_more_jobs_than_actions() -> None:
+    loop = make("previous", "last", None, 3)
+    with BatchedSensorEvaluator(make("previous", "last", None, 3), jobs=8) as batch:
+        row = [np.ones(4), None, np.arange(3.0)]
+        for e, got in enumerate(batch.evaluate_actions(row)):
+            assert_same(got, None if row[e] is None else loop[e].evaluate_action(row[e]))

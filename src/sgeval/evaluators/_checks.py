@@ -1,4 +1,5 @@
-"""Validation of a :class:`~sgeval.evaluators.SensorEvaluator` ``state_dict``.
+"""Validation of a :class:`~sgeval.evaluators.SensorEvaluator` ``state_dict``, and of
+an action's inputs (:func:`action_inputs`).
 
 :func:`check_evaluator_state` validates every key of the dict (types, shapes, ranges,
 and the ring-buffer indices against the window size, which the compiled kernel
@@ -17,12 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 import sgeval.evaluators._kernel as K
-from sgeval._validation import MAX_INPUT, check_finite_scalar, plain_equal
-from sgeval.errors import ConfigError, SGEvalError, describe
+from sgeval._validation import MAX_INPUT, check_finite_scalar, check_inputs, plain_equal
+from sgeval.errors import ConfigError, InputError, SGEvalError, describe
 from sgeval.evaluators.constants import CommonConstants
 from sgeval.predictors import check_predictor
 
-__all__ = ["STATE_KEYS", "check_evaluator_state"]
+__all__ = ["STATE_KEYS", "action_inputs", "check_evaluator_state"]
 
 #: The keys of a SensorEvaluator state_dict, all required.
 STATE_KEYS = (
@@ -39,6 +40,26 @@ STATE_KEYS = (
 # Errors are at most twice an input, their weighted means too.
 _ERROR_BOUND = 2.0 * MAX_INPUT
 _MAX_COUNT = 2.0**53  # counters held in float64 stay exact integers below this
+
+
+def action_inputs(name: str, value: Any) -> NDArray[np.float64]:
+    """``value`` as a non-empty 1-D float64 array of inputs within ``+-MAX_INPUT``.
+
+    Raises:
+        InputError: naming ``name`` and the value.
+    """
+    if (
+        type(value) is np.ndarray
+        and value.dtype == np.float64
+        and value.ndim == 1
+        and value.shape[0] > 0
+        and K.first_unbounded(value, MAX_INPUT) < 0
+    ):
+        return value  # what check_inputs returns for it, in one compiled pass
+    x = check_inputs(name, value)
+    if x.shape[0] == 0:
+        raise InputError(f"{name} must hold at least one input, got shape (0,)")
+    return x
 
 
 def _array(key: str, value: Any, shape: tuple[int, ...], bound: float) -> NDArray[np.float64]:

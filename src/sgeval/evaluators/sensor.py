@@ -10,15 +10,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 import sgeval.evaluators._kernel as K
-import sgeval.formulas as F
-from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice, check_inputs
+from sgeval._validation import MAX_INPUT, as_bounded_array, check_choice
 from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, describe
-from sgeval.evaluators._checks import check_evaluator_state
+from sgeval.evaluators._checks import action_inputs, check_evaluator_state
 from sgeval.evaluators.constants import (
     CommonConstants,
-    PreviousConstants,
     ProposedConstants,
-    PrototypeConstants,
     constants_for,
 )
 from sgeval.predictors import check_predictor, make_predictor, predict_sequence
@@ -103,6 +100,10 @@ class SensorEvaluator:
         self.predictor = make_predictor(predictor) if isinstance(predictor, str) else predictor
         check_predictor(self.predictor)
         self._b = constants.b if isinstance(constants, ProposedConstants) else 1
+        self._params = (K.kernel_params(constants), K.index_params(constants))
+        self._params_of = constants
+        self._dict: dict[str, Any] = {}
+        self._dict_of: CommonConstants | None = None
         self._init_state()
 
     # -- state -----------------------------------------------------------------
@@ -138,7 +139,7 @@ class SensorEvaluator:
         has_sd = callable(getattr(pred, "state_dict", None))
         return {
             "method": self.method,
-            "constants": self.constants.to_dict(),
+            "constants": self._constants_dict(),
             "state": self._state.copy(),
             "window": self._window.copy(),
             "in_action": self._in_action,
@@ -147,6 +148,17 @@ class SensorEvaluator:
             "n_actions": self._n_actions,
             "predictor": pred.state_dict() if has_sd else copy.deepcopy(pred),
         }
+
+    def _constants_dict(self) -> dict[str, Any]:
+        """``constants.to_dict()``, built once per constants object (``asdict`` is slow)."""
+        c = self.constants
+        if self._dict_of is not c:
+            plain = c.to_dict()
+            # a shallow copy equals a new to_dict() only while every value is immutable
+            immutable = all(v is None or type(v) in (bool, int, float, str) for v in plain.values())
+            self._dict, self._dict_of = plain, (c if immutable else None)
+            return dict(plain)
+        return dict(self._dict)
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore a :meth:`state_dict` taken from an evaluator of the same method and constants.
@@ -158,9 +170,26 @@ class SensorEvaluator:
         Raises:
             ConfigError: naming the first invalid key; the evaluator is unchanged.
         """
-        new = check_evaluator_state(
+        *stream, predictor = check_evaluator_state(
             state, method=self.method, constants=self.constants, b=self._b, predictor=self.predictor
         )
+        self._set_stream(tuple(stream))
+        self.predictor = predictor
+
+    def _stream(self) -> tuple[Any, ...]:
+        """The evaluator's own state (arrays copied), in the order of
+        :func:`check_evaluator_state`: ``(state, window, in_action, sum_E, mu_E, n_actions)``."""
+        return (
+            self._state.copy(),
+            self._window.copy(),
+            self._in_action,
+            self._sum_E,
+            self._mu_E,
+            self._n_actions,
+        )
+
+    def _set_stream(self, stream: tuple[Any, ...]) -> None:
+        """Install a tuple of :meth:`_stream`'s layout."""
         (
             self._state,
             self._window,
@@ -168,8 +197,7 @@ class SensorEvaluator:
             self._sum_E,
             self._mu_E,
             self._n_actions,
-            self.predictor,
-        ) = new
+        ) = stream
 
     def _snapshot(self) -> tuple[Any, ...]:
         pred = self.predictor
@@ -179,26 +207,11 @@ class SensorEvaluator:
             saved: tuple[str, Any] = ("state", pred.state_dict())
         else:
             saved = ("object", copy.deepcopy(pred))
-        return (
-            self._state.copy(),
-            self._window.copy(),
-            self._in_action,
-            self._sum_E,
-            self._mu_E,
-            self._n_actions,
-            saved,
-        )
+        return (*self._stream(), saved)
 
     def _restore(self, snap: tuple[Any, ...]) -> None:
-        (
-            self._state,
-            self._window,
-            self._in_action,
-            self._sum_E,
-            self._mu_E,
-            self._n_actions,
-            (kind, saved),
-        ) = snap
+        *stream, (kind, saved) = snap
+        self._set_stream(tuple(stream))
         if kind == "state":
             self.predictor.load_state_dict(saved)
         else:
@@ -250,7 +263,7 @@ class SensorEvaluator:
             raise LifecycleError("end_action() called before any input was observed")
         self._in_action = False
         self._n_actions += 1
-        return float(F.reward(self._mu_E))
+        return 2.0 * self._mu_E - 1.0  # Eq. 11, F.reward's operations on a float
 
     def evaluate_action(self, psis: Any) -> tuple[float, Evaluation]:
         """Evaluate a whole action: begin, observe every input, end.
@@ -270,13 +283,16 @@ class SensorEvaluator:
                 ``+-MAX_INPUT`` (``1e100``), or a forecast is not (:class:`PredictorError`);
                 the evaluator is then exactly as it was.
         """
-        x = _action_inputs(psis)
+        x = action_inputs("psis", psis)
         if self._in_action:
             raise LifecycleError("begin_action() called while an action is open; end it first")
         snap = self._snapshot()
         self.begin_action()
+        pred = self.predictor
         try:
-            f = predict_sequence(self.predictor, x)
+            # x is checked: the predictor's own fast path, as predict_sequence() calls it
+            fast = getattr(pred, "predict_sequence", None)
+            f = np.asarray(fast(x), dtype=np.float64) if fast else predict_sequence(pred, x)
             rec = self._process(x, f)
         except BaseException:
             self._restore(snap)  # a rejected action changes nothing
@@ -285,46 +301,24 @@ class SensorEvaluator:
 
     # -- the evaluation --------------------------------------------------------
     def _process(self, x: FloatArray, f: FloatArray) -> Evaluation:
-        if not float(np.max(np.abs(f))) <= MAX_INPUT:  # NaN fails too
-            bad = f[~(np.abs(f) <= MAX_INPUT)][0]
+        if f.shape != x.shape:  # the kernels index f as x
             raise PredictorError(
-                f"predictor {self.predictor!r} forecast {bad!r}, not a finite number "
+                f"predictor {self.predictor!r} gave forecasts of shape {f.shape} for "
+                f"inputs of shape {x.shape}"
+            )
+        bad = K.first_unbounded(f, MAX_INPUT)  # NaN fails too
+        if bad >= 0:
+            raise PredictorError(
+                f"predictor {self.predictor!r} forecast {f[bad]!r}, not a finite number "
                 f"within +-{MAX_INPUT:g}"
             )
         c = self.constants
-        proposed = isinstance(c, ProposedConstants)
-        exponential = isinstance(c, ProposedConstants) and c.error_weights == "exponential"
-        decay = c.error_decay if isinstance(c, ProposedConstants) else 1.0
-        D, mu, delta, d, dG = K.stream_kernel(
-            x,
-            f,
-            self._state,
-            self._window,
-            c.magnitude_input == "abs",
-            c.max_value,
-            c.beta,
-            c.gamma_t,
-            c.no_change_tolerance,
-            exponential,
-            decay,
-        )
-        ES = F.magnitude(mu, delta, max_value=c.max_value, N=c.N, form=c.magnitude_form)
-        ET = F.time_variation(d, k=c.k)
-        if not proposed:
-            dG = np.full_like(D, np.nan)  # only the proposed method uses the error trend
-        if isinstance(c, PreviousConstants):
-            EP = F.predictability(D, S=c.S)
-            EC = EF = np.full_like(D, np.nan)
-        elif isinstance(c, PrototypeConstants):
-            EC = F.curiosity_prototype(D, pC=c.pC, mC=c.mC, denominator=c.curiosity_denominator)
-            EF = F.fear_prototype(D, pF=c.pF, mF=c.mF)
-            EP = F.predictability_from_curiosity_fear(EC, EF)
-        else:
-            assert isinstance(c, ProposedConstants)  # narrows the type for mypy
-            EC = F.curiosity(D, dG, pC1=c.pC1, mC1=c.mC1, pC2=c.pC2, mC2=c.mC2)
-            EF = F.fear(D, dG, pF=c.pF, mF1=c.mF1, mF2=c.mF2, form=c.fear_form)
-            EP = F.predictability_from_curiosity_fear(EC, EF)
-        E = F.integrate(ES, EP, ET)
+        if self._params_of is not c:  # the kernels' constants, packed once
+            self._params = (K.kernel_params(c), K.index_params(c))
+            self._params_of = c
+        params, q = self._params
+        D, dG, args = K.stream_kernel(x, f, self._state, self._window, params, q)
+        dG, ES, EP, ET, EC, EF, E = K.closed_form(D, dG, args, q)
         self._update_mean(E)
         return Evaluation(x, f, D, dG, ES, EP, ET, EC, EF, E)
 
@@ -333,8 +327,7 @@ class SensorEvaluator:
         g = self.constants.gamma_e
         if g is None:
             # Sequential sum, as the input-by-input path accumulates it.
-            sums = np.cumsum(np.concatenate(([self._sum_E], E)))
-            self._sum_E = float(sums[-1])
+            self._sum_E = float(K.running_sum(self._sum_E, E))
             self._mu_E = self._sum_E / (n_before + E.shape[0])
         else:
             means = K.ema_continue(E, self._mu_E, n_before > 0, g)
@@ -355,13 +348,6 @@ def _scalar_input(psi: Any) -> FloatArray:
     if psi is None or isinstance(psi, bool | np.bool_) or not scalar:
         raise InputError(f"psi must be a real scalar, got {describe(psi)}")
     return as_bounded_array("psi", np.reshape(np.asarray(psi), (1,)), bound=MAX_INPUT)
-
-
-def _action_inputs(psis: Any) -> FloatArray:
-    x = check_inputs("psis", psis)
-    if x.shape[0] == 0:
-        raise InputError("psis must hold at least one input, got shape (0,)")
-    return x
 
 
 def _forecast(value: Any) -> float:
