@@ -150,7 +150,6 @@ def run_bench_unit(
     features = _features if isinstance(cfg, NoisyTVConfig) else None
     n = cfg.episodes_per_unit
     with tqdm(total=n, desc=unit.unit_id, disable=not progress, leave=False) as bar:
-
         finished = 0
 
         def step(_actions: int) -> None:  # called once per finished episode
@@ -287,28 +286,13 @@ def run_benchmark(
         OSError: a file cannot be written, naming the path and the cause.
     """
     _check_config(config)
-    jobs = check_run_options(
-        jobs,
-        backend,
-        address,
-        progress=progress,
-        report=report,
-        allow_code_change=allow_code_change,
-    )
+    options = check_run_options(jobs, backend, address, progress, allow_code_change, report=report)
     if isinstance(config, MiniGridBenchConfig):
         spec = minigrid_spec(config)
     else:
         _check_available(config)
         spec = _spec(config, make_bench_units(config))
-    result = execute(
-        spec,
-        out_dir,
-        jobs=jobs,
-        backend=backend,
-        address=address,
-        progress=progress,
-        allow_code_change=allow_code_change,
-    )
+    result = execute(spec, out_dir, options)
     if report and not isinstance(config, MiniGridBenchConfig):
         from sgeval.benchmark.report import write_bench_report  # imports matplotlib
 

@@ -219,22 +219,12 @@ def run_experiment(
             cause; no temporary file is left and the run resumes once the cause is gone.
     """
     kind = _kind(config)
-    jobs = check_run_options(
-        jobs, backend, address, progress=progress, allow_code_change=allow_code_change
-    )
+    options = check_run_options(jobs, backend, address, progress, allow_code_change)
     units = make_units(config)
     for unit in {u.config: u for u in units}.values():  # fail fast, before any worker starts
         make_evaluator(unit.config, unit.method)
-    spec = _spec(config, kind, units, versions=("ray",) if backend == "ray" else ())
-    return execute(
-        spec,
-        out_dir,
-        jobs=jobs,
-        backend=backend,
-        address=address,
-        progress=progress,
-        allow_code_change=allow_code_change,
-    )
+    spec = _spec(config, kind, units, versions=("ray",) if options.backend == "ray" else ())
+    return execute(spec, out_dir, options)
 
 
 def _record(units: Sequence[Unit], versions: Sequence[str]) -> dict[str, Any]:

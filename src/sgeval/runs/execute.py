@@ -58,6 +58,7 @@ from sgeval.runs.store import (
 
 __all__ = [
     "BACKENDS",
+    "RunOptions",
     "RunSpec",
     "TableFile",
     "built_from",
@@ -435,17 +436,37 @@ class RunSpec:
     """Writes further files from ``(out, summary, results)`` and names them."""
 
 
-def check_run_options(jobs: Any, backend: Any, address: Any, **flags: Any) -> int:
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run a run's units (checked by :func:`check_run_options`); no option
+    changes a result."""
+
+    jobs: int = 1
+    """Parallel workers, >= 1 (1: in this process, with the local backend)."""
+    backend: str = "local"
+    """One of :data:`BACKENDS`."""
+    address: str | None = None
+    """A Ray cluster address; None starts a local Ray instance (``backend="ray"``)."""
+    progress: bool = True
+    """Draw progress bars."""
+    allow_code_change: bool = False
+    """Resume a folder last run with other code (recorded)."""
+
+
+def check_run_options(
+    jobs: Any, backend: Any, address: Any, progress: Any, allow_code_change: Any, **flags: Any
+) -> RunOptions:
     """Check the options every ``run_*`` function takes, before anything is written.
 
     Args:
         jobs: parallel workers, an int >= 1.
         backend: one of :data:`BACKENDS`.
         address: a Ray address (a str) or None; only with ``backend="ray"``.
-        flags: further options that must be bools (``progress``, ``allow_code_change``).
+        progress, allow_code_change: bools.
+        flags: further options of the caller that must be bools (``report``).
 
     Returns:
-        ``jobs`` as an int.
+        The checked :class:`RunOptions`.
 
     Raises:
         ConfigError: naming the first bad option and its value.
@@ -456,22 +477,23 @@ def check_run_options(jobs: Any, backend: Any, address: Any, **flags: Any) -> in
         raise ConfigError(
             f"address is only used with backend='ray' and must be a str, got {address!r}"
         )
-    for name, flag in flags.items():
+    for name, flag in {
+        "progress": progress,
+        "allow_code_change": allow_code_change,
+        **flags,
+    }.items():
         Boolean().check(name, flag)
-    return jobs
+    return RunOptions(jobs, backend, address, progress, allow_code_change)
 
 
 def _dispatch(
     spec: RunSpec,
     pending: list[Any],
     on_done: Callable[[UnitResult], None],
-    *,
-    jobs: int,
-    backend: str,
-    address: str | None,
-    progress: bool,
+    options: RunOptions,
     units_dir: Path,
 ) -> None:
+    jobs, backend, progress = options.jobs, options.backend, options.progress
     remote = backend == "ray" or jobs > 1
     steps_of = spec.steps_of
     work = {u.unit_id: steps_of(u) for u in pending} if steps_of is not None else {}
@@ -484,27 +506,16 @@ def _dispatch(
 
         report: ProgressFile | None = reporter if enabled else None
         if backend == "ray":
-            run_ray(spec.run, pending, jobs, address, saved, report=report)
+            run_ray(spec.run, pending, jobs, options.address, saved, report=report)
             return
         # in this process (jobs == 1) each unit draws its own bars
         inline = functools.partial(spec.run, progress=progress)
         map_units(functools.partial(spec.run, report=report), pending, jobs, saved, inline=inline)
 
 
-def execute(
-    spec: RunSpec,
-    out_dir: str | os.PathLike[str],
-    *,
-    jobs: int = 1,
-    backend: str = "local",
-    address: str | None = None,
-    progress: bool = True,
-    allow_code_change: bool = False,
-) -> RunResult:
-    """Run (or resume) the units of ``spec`` and write the run folder.
-
-    The arguments are the caller's, already checked (the products' ``run_*`` functions
-    check them and document them).
+def execute(spec: RunSpec, out_dir: str | os.PathLike[str], options: RunOptions) -> RunResult:
+    """Run (or resume) the units of ``spec`` and write the run folder, as ``options``
+    (from :func:`check_run_options`) say.
 
     Returns:
         The :class:`~sgeval.runs.result.RunResult`; the same results for any ``jobs``,
@@ -519,25 +530,16 @@ def execute(
     out = run_folder(out_dir)
     units_dir = out / "units"
     header = {"experiment": spec.kind, "config": spec.config.to_dict()}
-    content = prepare_folder(out, header, spec.record, allow_code_change=allow_code_change)
+    content = prepare_folder(out, header, spec.record, allow_code_change=options.allow_code_change)
 
     def run_pending(pending: list[Any], on_done: Callable[[UnitResult], None]) -> None:
-        _dispatch(
-            spec,
-            pending,
-            on_done,
-            jobs=jobs,
-            backend=backend,
-            address=address,
-            progress=progress,
-            units_dir=units_dir,
-        )
+        _dispatch(spec, pending, on_done, options, units_dir)
 
     done, n_skipped = run_resumable(
-        spec.units, units_dir, run_pending, progress=progress, seeds_of=spec.seeds_of
+        spec.units, units_dir, run_pending, progress=options.progress, seeds_of=spec.seeds_of
     )
     results = tuple(done[u.unit_id] for u in spec.units)
-    summary = {**spec.summarize(results), "built_from": built_from(spec.units, results)}
+    summary = _summary(spec, results)
     files = {"config": out / "config.json", "units": units_dir}
     for tf in spec.tables:
         if any(tf.table in r.tables for r in results):
@@ -549,18 +551,7 @@ def execute(
         files.update(spec.extra_files(out, summary, results))
     n_run = len(spec.units) - n_skipped
     finish_session(out, content, time.perf_counter() - start, n_run)
-    return RunResult(
-        kind=spec.kind,
-        config=spec.config,
-        out_dir=out,
-        units=spec.units,
-        results=results,
-        summary=summary,
-        files=files,
-        n_run=n_run,
-        n_skipped=n_skipped,
-        wall_time_s=time.perf_counter() - start,
-    )
+    return _result(spec, out, results, files, n_run, n_skipped, time.perf_counter() - start)
 
 
 def load_run(
@@ -592,12 +583,31 @@ def load_run(
     for key, name in (extra_files or {}).items():
         if (out / name).exists():
             files[key] = out / name
+    return _result(spec, out, results, files)
+
+
+def _summary(spec: RunSpec, results: tuple[UnitResult, ...]) -> dict[str, Any]:
+    return {**spec.summarize(results), "built_from": built_from(spec.units, results)}
+
+
+def _result(
+    spec: RunSpec,
+    out: Path,
+    results: tuple[UnitResult, ...],
+    files: dict[str, Path],
+    n_run: int = 0,
+    n_skipped: int = 0,
+    wall_time_s: float = 0.0,
+) -> RunResult:
     return RunResult(
-        kind=spec.kind,
-        config=spec.config,
-        out_dir=out,
-        units=spec.units,
-        results=results,
-        summary={**spec.summarize(results), "built_from": built_from(spec.units, results)},
-        files=files,
+        spec.kind,
+        spec.config,
+        out,
+        spec.units,
+        results,
+        _summary(spec, results),
+        files,
+        n_run,
+        n_skipped,
+        wall_time_s,
     )
