@@ -433,6 +433,7 @@ def test_cli_runs_and_reports(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert run_bench_command(_parse(argv)) == 0
     out = capsys.readouterr().out
     assert "total_actions" in out and "summary.json" in out
+    assert "Command: `sgeval " in (tmp_path / "report.md").read_text()  # from config.json
     bad = ["bench", "noisy-tv", "--out", str(tmp_path / "b"), "--seeds", "1", "--no-progress"]
     with pytest.raises(SystemExit):
         _parse(bad)  # the flag's range comes from the config's constraint

@@ -21,6 +21,7 @@ from sgeval.benchmark.stats import BOOTSTRAP_RESAMPLES, METRIC_BOUNDS
 from sgeval.runs import RunResult
 from sgeval.runs.report import (
     actions_matrix,
+    command_line,
     markdown_table,
     moving_average,
     new_figure,
@@ -163,8 +164,11 @@ def write_bench_report(result: RunResult, *, window: int = 10) -> dict[str, Path
         else "Vibration-grid benchmark (Table 9's grid)"
     )
     weights = {m: cfg.weight_for(m) for m in cfg.methods}
+    command = command_line(out)
     lines = [
         f"# {title}",
+        "",
+        f"Command: `{command}`" if command else "Command: not recorded in config.json.",
         "",
         f"Mean over seeds {list(cfg.seed_list)} with a 95% interval: the Student t-interval "
         "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1) for counts, and for the rates "

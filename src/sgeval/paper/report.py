@@ -37,6 +37,7 @@ from sgeval.paper.units import make_grid
 from sgeval.runs import RunResult
 from sgeval.runs.report import (
     actions_matrix,
+    command_line,
     markdown_table,
     moving_average,
     new_figure,
@@ -277,23 +278,6 @@ def departures(cfg: Table5Config | Table9Config) -> list[str]:
     return out
 
 
-def _command_line(result: RunResult) -> str | None:
-    import json
-
-    try:
-        data = json.loads((result.out_dir / "config.json").read_text())
-    except (OSError, ValueError):
-        return None
-    argv = data.get("argv") if isinstance(data, dict) else None
-    if argv is None and isinstance(data, dict) and data.get("sessions"):
-        argv = data["sessions"][0].get("argv")
-    if not isinstance(argv, list) or not argv:
-        return None
-    import shlex
-
-    return " ".join(["sgeval", *(shlex.quote(str(a)) for a in argv[1:])])
-
-
 def _verdict(result: RunResult) -> str:
     cfg = result.config
     if isinstance(cfg, Table5Config):
@@ -333,7 +317,7 @@ def _header_lines(result: RunResult) -> list[str]:
     cfg = result.config
     base = cfg.base if isinstance(cfg, SweepConfig) else cfg
     assert isinstance(base, Table5Config | Table9Config)
-    command = _command_line(result)
+    command = command_line(result.out_dir)
     preset = (
         "literal (every register entry at its default)"
         if not base.readings

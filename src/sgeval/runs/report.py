@@ -8,6 +8,7 @@ Figures are matplotlib ``Figure`` objects (no pyplot state), imported only when 
 from __future__ import annotations
 
 import json
+import shlex
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from sgeval.runs.result import UnitResult
 
 __all__ = [
     "actions_matrix",
+    "command_line",
     "markdown_table",
     "moving_average",
     "new_figure",
@@ -86,3 +88,18 @@ def provenance_lines(out_dir: Path) -> list[str]:
     data = json.loads(path.read_text())
     vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
     return [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
+
+
+def command_line(out_dir: Path) -> str | None:
+    """The ``sgeval`` command line that started a run folder, from the first session's
+    ``argv`` in its ``config.json`` (None when it is not recorded or unreadable)."""
+    try:
+        data = json.loads((Path(out_dir) / "config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    argv = data.get("argv") if isinstance(data, dict) else None
+    if argv is None and isinstance(data, dict) and data.get("sessions"):
+        argv = data["sessions"][0].get("argv")
+    if not isinstance(argv, list) or not argv:
+        return None
+    return " ".join(["sgeval", *(shlex.quote(str(a)) for a in argv[1:])])
