@@ -218,12 +218,12 @@ def run_experiment(
         OSError: a file cannot be written (a full disk, say), naming the path and the
             cause; no temporary file is left and the run resumes once the cause is gone.
     """
-    kind = _kind(config)
+    _kind(config)  # a ConfigError for anything but an experiment's config, first
     options = check_run_options(jobs, backend, address, progress, allow_code_change)
     units = make_units(config)
     for unit in {u.config: u for u in units}.values():  # fail fast, before any worker starts
         make_evaluator(unit.config, unit.method)
-    spec = _spec(config, kind, units, versions=("ray",) if options.backend == "ray" else ())
+    spec = _spec(config, units, versions=("ray",) if options.backend == "ray" else ())
     return execute(spec, out_dir, options)
 
 
@@ -261,11 +261,9 @@ def _sweep_files(
     return {"sweep_csv": out / "sweep.csv", "sweep_md": out / "sweep.md"}
 
 
-def _spec(
-    config: AnyConfig, kind: str, units: Sequence[Unit], versions: Sequence[str] = ()
-) -> RunSpec:
+def _spec(config: AnyConfig, units: Sequence[Unit], versions: Sequence[str] = ()) -> RunSpec:
     return RunSpec(
-        kind=kind,
+        kind=_kind(config),
         what="experiment",
         config=config,
         units=tuple(units),
@@ -286,7 +284,7 @@ def _spec_from_header(out: Path, header: Mapping[str, Any]) -> RunSpec:
     if kind not in ("table5", "table9", "sweep"):
         raise ConfigError(f"out_dir {str(out)!r} holds a {kind!r} run, not an experiment")
     config = config_from_dict(kind, header["config"])
-    return _spec(config, _kind(config), make_units(config))
+    return _spec(config, make_units(config))
 
 
 def load_experiment(out_dir: str | os.PathLike[str]) -> RunResult:

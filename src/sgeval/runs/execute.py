@@ -427,7 +427,7 @@ class RunSpec:
     """The tables written over all units (a table no unit has is skipped)."""
     steps_of: Callable[[Any], int] | None = None
     """A unit's number of steps, for the bar over steps when units run in other
-    processes; None: only the bar over units."""
+    processes (0: the unit counts only on the bar over units); None: no bar over steps."""
     step_name: str = "trial"
     """What a step is called on that bar."""
     extra_files: (
@@ -496,7 +496,9 @@ def _dispatch(
     jobs, backend, progress = options.jobs, options.backend, options.progress
     remote = backend == "ray" or jobs > 1
     steps_of = spec.steps_of
-    work = {u.unit_id: steps_of(u) for u in pending} if steps_of is not None else {}
+    # units without steps (a Table 5 corridor walk) only count on the bar over units
+    counts = {u.unit_id: steps_of(u) for u in pending} if steps_of is not None else {}
+    work = {uid: n for uid, n in counts.items() if n > 0}
     enabled = progress and remote and bool(work)
     with trial_bar(units_dir, work, enabled=enabled, name=spec.step_name) as (reporter, finished):
 
@@ -551,7 +553,8 @@ def execute(spec: RunSpec, out_dir: str | os.PathLike[str], options: RunOptions)
         files.update(spec.extra_files(out, summary, results))
     n_run = len(spec.units) - n_skipped
     finish_session(out, content, time.perf_counter() - start, n_run)
-    return _result(spec, out, results, files, n_run, n_skipped, time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    return _result(spec, out, results, summary, files, n_run, n_skipped, wall)
 
 
 def load_run(
@@ -583,7 +586,7 @@ def load_run(
     for key, name in (extra_files or {}).items():
         if (out / name).exists():
             files[key] = out / name
-    return _result(spec, out, results, files)
+    return _result(spec, out, results, _summary(spec, results), files)
 
 
 def _summary(spec: RunSpec, results: tuple[UnitResult, ...]) -> dict[str, Any]:
@@ -594,6 +597,7 @@ def _result(
     spec: RunSpec,
     out: Path,
     results: tuple[UnitResult, ...],
+    summary: dict[str, Any],
     files: dict[str, Path],
     n_run: int = 0,
     n_skipped: int = 0,
@@ -605,7 +609,7 @@ def _result(
         out,
         spec.units,
         results,
-        _summary(spec, results),
+        summary,
         files,
         n_run,
         n_skipped,
