@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from _support.paper_configs import tiny5, tiny9
+from _support.procs import alive, children
 from sgeval.errors import ConfigError
 from sgeval.paper import (
     SweepConfig,
@@ -200,26 +201,6 @@ def _finished_units(out: Path) -> list[Path]:
     return list((out / "units").glob("*.npz")) if (out / "units").exists() else []
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            out.append(int(stat.parent.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 @pytest.mark.parametrize(
     ("sig", "jobs"), [(signal.SIGKILL, 1), (signal.SIGKILL, 2), (signal.SIGINT, 2)]
 )
@@ -238,14 +219,14 @@ def test_resume_after_kill(tmp_path: Path, sig: signal.Signals, jobs: int) -> No
             assert proc.poll() is None, "the child finished before a unit file appeared"
             assert time.monotonic() < deadline
             time.sleep(0.005)
-        workers = _children(proc.pid) if jobs > 1 and Path("/proc").exists() else []
+        workers = children(proc.pid) if jobs > 1 and Path("/proc").exists() else []
         proc.send_signal(sig)
         proc.wait(timeout=30)
         # the pool workers do not outlive their parent, even one killed with SIGKILL
         deadline = time.monotonic() + 20
-        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        while any(alive(w) for w in workers) and time.monotonic() < deadline:
             time.sleep(0.1)
-        assert not [w for w in workers if _alive(w)], "orphaned pool workers"
+        assert not [w for w in workers if alive(w)], "orphaned pool workers"
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from _support.paper_configs import tiny9
+from _support.procs import alive, children
 from sgeval.cli import main
 from sgeval.errors import ConfigError
 from sgeval.paper import load_experiment, run_experiment
@@ -261,31 +262,13 @@ def test_dirty_hash_change_is_refused(reference: Path, tmp_path: Path) -> None:
 
 
 # -- Ctrl-C ---------------------------------------------------------------------------------
-def _children(pid: int) -> list[int]:
-    kids = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            kids.append(int(stat.parent.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
 
 
 def _psutil_children(pid: int) -> list[int]:
     try:
         import psutil
     except ImportError:
-        return _children(pid)
+        return children(pid)
     try:
         return [c.pid for c in psutil.Process(pid).children(recursive=True)]
     except psutil.NoSuchProcess:
@@ -338,9 +321,9 @@ def test_ctrl_c_with_two_jobs_stops_at_once(tmp_path: Path, presses: int) -> Non
             proc.kill()
             proc.wait()
     deadline = time.monotonic() + 2
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert not [w for w in workers if _alive(w)], "a worker survived Ctrl-C"
+    assert not [w for w in workers if alive(w)], "a worker survived Ctrl-C"
 
 
 def _session(sid: int) -> dict[int, str]:
