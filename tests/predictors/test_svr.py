@@ -437,6 +437,36 @@ def test_property_sequence_equals_loop(
     assert np.all(np.isfinite(fa))
 
 
+@settings(max_examples=30, deadline=None)
+@given(
+    before=st.lists(st.floats(min_value=-10, max_value=10), min_size=0, max_size=40),
+    after=st.lists(st.floats(min_value=-10, max_value=10), min_size=0, max_size=40),
+    engine=st.sampled_from(["exact", "fast"]),
+    window=st.integers(min_value=1, max_value=3),
+    features=st.sampled_from(["ar", "time"]),
+    gamma=st.sampled_from(["scale", 0.5]),
+)
+def test_property_reset_in_place_is_a_fresh_predictor(
+    before: list[float], after: list[float], engine: str, window: int, features: str, gamma: object
+) -> None:
+    # reset() keeps the arrays and their stale entries: nothing may read them (the
+    # window of 12 pairs also covers the shifting of a full window before the reset)
+    kw = {"engine": engine, "window": window, "features": features, "gamma": gamma}
+    used = SVRPredictor(max_samples=12, **kw)  # type: ignore[arg-type]
+    used.predict_sequence(np.array(before, dtype=np.float64))
+    used.predict_next()
+    used.reset()
+    fresh = SVRPredictor(max_samples=12, **kw)  # type: ignore[arg-type]
+    arr = np.array(after, dtype=np.float64)
+    np.testing.assert_array_equal(used.predict_sequence(arr), fresh.predict_sequence(arr))
+    a, b = used.state_dict(), fresh.state_dict()
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(
+            np.asarray(a[key], dtype=object), np.asarray(b[key], dtype=object), err_msg=key
+        )
+
+
 @pytest.mark.parametrize("gamma", [0.5, "scale"])
 def test_fast_warm_start_state_is_consistent(gamma: object) -> None:
     # 80 inputs through a window of 30 pairs: the leaving pairs hand over their coefficients

@@ -70,6 +70,7 @@ from sgeval.predictors._numba.window import (
     I_NP,
     Params,
     allocate,
+    clear,
     push,
     push_history,
 )
@@ -164,8 +165,9 @@ class SVRPredictor(ArrayState, WindowedPredictor):
         return self.n_pairs_for(self.n_inputs)
 
     def reset(self) -> None:
-        """Forget every input (called at the start of each action)."""
-        self._st, self._sc = allocate(self.max_samples, self._dim, self._cap)
+        """Forget every input (called at the start of each action).  In place: the arrays
+        are kept, so a reset neither allocates nor needs the GIL."""
+        clear(self._st)
 
     # ------------------------------------------------------------------ protocol
 

@@ -43,6 +43,7 @@ __all__ = [
     "State",
     "allocate",
     "append_history",
+    "clear",
     "completes_pair",
     "fallback_mean",
     "fill_toeplitz",
@@ -203,6 +204,25 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         v1=f64(ms * d),
     )
     return state, scratch
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def clear(st: State) -> None:
+    """Forget every input in place: no input, no pair, no kernel row and no forecast held.
+
+    Equivalent to a fresh :func:`allocate` for every reader: the arrays of pairs,
+    distances, kernel and reciprocal rows keep stale entries, but each is written before
+    it is read (pairs and distance rows by :func:`push`, kernel and reciprocal rows where
+    ``kvalid``/``rvalid`` are 0).  The warm start ``ap``, ``an`` and ``fv`` are zeroed, as
+    a state dict exports them.  No allocation, and no GIL (``reset`` at every action).
+    """
+    st.ints[:] = 0
+    st.fl[:] = np.nan
+    st.kvalid[:] = 0
+    st.rvalid[:] = 0
+    st.ap[:] = 0.0
+    st.an[:] = 0.0
+    st.fv[:] = 0.0
 
 
 # --------------------------------------------------------------------------- inputs in
