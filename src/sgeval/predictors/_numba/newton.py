@@ -114,7 +114,10 @@ def _free_set(st: State, sc: Scratch, pr: Params, n: int) -> int:
 @njit(cache=True, error_model="numpy")
 def step(st: State, sc: Scratch, pr: Params, n: int) -> None:
     """Newton steps on the free set of ``st.ap``/``st.an`` (``st.fv`` up to date on entry
-    and on exit); nothing changes when no free set is found or its kernel is singular."""
+    and on exit); nothing changes when no free set is found or its kernel is singular.
+
+    The rounds keep ``f`` on the free set only (``m x m`` work); the whole ``f`` follows
+    once, at the end, for the pairs whose coefficient moved."""
     m = _free_set(st, sc, pr, n)
     if m <= 0:
         return
@@ -128,13 +131,21 @@ def step(st: State, sc: Scratch, pr: Params, n: int) -> None:
     u = sc.nu
     v = sc.nv
     old = sc.nold
+    ff = sc.nf
+    touched = sc.ntouched
+    m0 = m
+    for i in range(m):
+        ci = free[i]
+        touched[i] = ci
+        sc.nstart[i] = st.ap[ci] - st.an[ci]
+        ff[i] = fv[ci]
     for _ in range(ROUNDS):
         for i in range(m):
             ci = free[i]
             for j in range(i + 1):
                 L[i, j] = K[ci, free[j]]
         if not _factor(L, m):
-            return
+            break
         total = 0.0
         for i in range(m):
             ci = free[i]
@@ -146,7 +157,7 @@ def step(st: State, sc: Scratch, pr: Params, n: int) -> None:
             kb = 0.0
             for j in range(m):
                 kb += K[ci, free[j]] * old[j]
-            u[i] = st.Py[ci] - sign[i] * eps - (fv[ci] - kb)
+            u[i] = st.Py[ci] - sign[i] * eps - (ff[i] - kb)
             v[i] = 1.0
         _solve(L, m, u)
         _solve(L, m, v)
@@ -171,7 +182,7 @@ def step(st: State, sc: Scratch, pr: Params, n: int) -> None:
                 t = lim
                 hit = i
         t = max(t, 0.0)
-        for i in range(m):
+        for i in range(m):  # the new coefficients (u holds them from here on)
             lo = 0.0 if sign[i] > 0.0 else -C
             hi = C if sign[i] > 0.0 else 0.0
             d = u[i] + rho * v[i] - old[i]
@@ -186,16 +197,26 @@ def step(st: State, sc: Scratch, pr: Params, n: int) -> None:
             else:
                 st.ap[ci] = 0.0
                 st.an[ci] = -b
-            db = b - old[i]
-            if db != 0.0:
-                row = K[ci]
-                for c in range(n):
-                    fv[c] += row[c] * db
+            u[i] = b - old[i]
+        for i in range(m):  # f on the free set follows
+            ci = free[i]
+            acc = 0.0
+            for j in range(m):
+                acc += K[ci, free[j]] * u[j]
+            ff[i] += acc
         if hit == -1:
-            return
+            break
         for i in range(hit, m - 1):  # the multiplier at its bound leaves the free set
             free[i] = free[i + 1]
             sign[i] = sign[i + 1]
+            ff[i] = ff[i + 1]
         m -= 1
         if m == 0:
-            return
+            break
+    for i in range(m0):  # the whole f, once, for the pairs that moved
+        ci = touched[i]
+        db = (st.ap[ci] - st.an[ci]) - sc.nstart[i]
+        if db != 0.0:
+            row = K[ci]
+            for c in range(n):
+                fv[c] += row[c] * db

@@ -145,7 +145,13 @@ class Scratch(NamedTuple):
     nv: Any
     """(ms,) its second (the intercept's column)."""
     nold: Any
-    """(ms,) the free coefficients before the step."""
+    """(ms,) the free coefficients before each round."""
+    nf: Any
+    """(ms,) ``f`` on the free set, kept through the rounds."""
+    ntouched: Any
+    """(ms,) int64 the pairs of the first round's free set."""
+    nstart: Any
+    """(ms,) their coefficients before the step."""
 
 
 class Params(NamedTuple):
@@ -220,6 +226,9 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         nu=f64(ms),
         nv=f64(ms),
         nold=f64(ms),
+        nf=f64(ms),
+        ntouched=np.zeros(ms, dtype=np.int64),
+        nstart=f64(ms),
     )
     return state, scratch
 
