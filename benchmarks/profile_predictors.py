@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from sgeval.predictors._numba import engine, newton, warm, window
+from sgeval.predictors._numba import engine, warm, window
 from sgeval.predictors.svr import SVRPredictor
 
 AMPLITUDES = (0.5, 2.5, 9.5)
@@ -45,7 +45,6 @@ def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> l
                 g = pr.gamma if pr.gamma > 0 else window.scale_gamma(st.PX, n, sc.v0, sc.v1)
                 sc.beta[:n] = st.ap[:n] - st.an[:n]
                 warm.kernel(st, sc, n, g, pr.time_features)
-                newton.step(st, sc, pr, n)  # as warm.fit does
                 _, it = warm.solve(st, sc, pr, n)
                 its.append(it)
             p.update(float(psi))

@@ -5,7 +5,6 @@
   :class:`~.window.Params`), pushing inputs, the query point and the gamma rule;
 * :mod:`.smo`: what both solvers share (two-variable step, intercept rule);
 * :mod:`.libsvm`: the exact engine, libsvm's SMO bit for bit;
-* :mod:`.newton`: the fast engine's Newton step on the free multipliers (warm start);
 * :mod:`.warm`: the fast engine, a warm-started vectorised SMO;
 * :mod:`.engine`: forecast and run, for either engine.
 """

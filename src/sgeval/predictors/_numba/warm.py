@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba import newton
 from sgeval.predictors._numba.numerics import dot_fma, exp_poly7, select, vmax, vmin
 from sgeval.predictors._numba.smo import TAU, clip_step, rho_add, rho_final, rho_start, status
 from sgeval.predictors._numba.window import (
@@ -392,12 +391,11 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
 
 @njit(cache=True, error_model="numpy")
 def fit(st: State, sc: Scratch, pr: Params, n: int, gamma: float) -> float:
-    """Kernel for ``gamma``, Newton steps on the free set (:mod:`.newton`) and a warm
-    solve from ``st.ap``/``st.an``; returns rho (the coefficients in ``sc.beta``)."""
+    """Kernel for ``gamma`` and a warm solve from ``st.ap``/``st.an``; returns rho (the
+    coefficients in ``sc.beta``)."""
     beta = sc.beta
     for c in range(n):
         beta[c] = st.ap[c] - st.an[c]
     kernel(st, sc, n, gamma, pr.time_features)
-    newton.step(st, sc, pr, n)
     rho, _ = solve(st, sc, pr, n)
     return rho

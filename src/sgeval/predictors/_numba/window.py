@@ -134,24 +134,6 @@ class Scratch(NamedTuple):
     """(ms d,) the query point; the gamma rule's copy of ``X``."""
     v1: Any
     """(ms d,) the difference vector of the prediction; the gamma rule's scratch."""
-    free: Any
-    """(ms,) int64 fast engine's Newton step (:mod:`.newton`): the free set's pairs."""
-    sign: Any
-    """(ms,) their signs: +1 for a free ``alpha``, -1 for a free ``alpha*``."""
-    L: Any
-    """(ms, ms) the Cholesky factor of the free set's kernel."""
-    nu: Any
-    """(ms,) the Newton step's first right-hand side and solution."""
-    nv: Any
-    """(ms,) its second (the intercept's column)."""
-    nold: Any
-    """(ms,) the free coefficients before each round."""
-    nf: Any
-    """(ms,) ``f`` on the free set, kept through the rounds."""
-    ntouched: Any
-    """(ms,) int64 the pairs of the first round's free set."""
-    nstart: Any
-    """(ms,) their coefficients before the step."""
 
 
 class Params(NamedTuple):
@@ -220,15 +202,6 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         gp=f64(ms),
         v0=f64(ms * d),
         v1=f64(ms * d),
-        free=np.zeros(ms, dtype=np.int64),
-        sign=f64(ms),
-        L=f64(ms, ms),
-        nu=f64(ms),
-        nv=f64(ms),
-        nold=f64(ms),
-        nf=f64(ms),
-        ntouched=np.zeros(ms, dtype=np.int64),
-        nstart=f64(ms),
     )
     return state, scratch
 
