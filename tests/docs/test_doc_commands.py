@@ -123,6 +123,12 @@ SCRIPT_BUDGETS: dict[str, Budget] = {
     # reads the study folder relative to the working directory: none in the tmp folder,
     # so every section reports "Pending" (the real study is hours of work)
     "studies/summarize_family.py": {},
+    "benchmarks/bench_table9.py": {
+        "--seeds": "1",
+        "--trials": "2",
+        "--switch-after": "1",
+        "--jobs": "1",
+    },
     "-m sgeval.envs": {"--stats": IfGiven("2")},
 }
 
