@@ -22,9 +22,12 @@ from sgeval.benchmark.minigrid import (
     NoisyTVTile,
     episode_metrics,
     run_minigrid_unit,
+    summarize_minigrid,
+    unit_metrics,
 )
 from sgeval.cli import main
 from sgeval.errors import ConfigError
+from sgeval.runs import UnitResult
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
@@ -53,6 +56,54 @@ def test_episode_metrics_known_answers() -> None:
     assert out == {"success_rate": 1.0, "frames_to_threshold": 400.0, "episodes": 5.0}
     never = episode_metrics([(100, False)], frames=1000, threshold=0.5, window=5)
     assert never["frames_to_threshold"] == 1000.0 and never["success_rate"] == 0.0
+
+
+def test_episode_metrics_need_a_full_window() -> None:
+    # a lucky first episode is no success rate of the last 3 episodes
+    ends = [(100, True), (200, False), (300, False), (400, True), (500, True), (600, True)]
+    out = episode_metrics(ends, frames=1000, threshold=0.8, window=3)
+    assert out["frames_to_threshold"] == 600.0
+    assert (
+        episode_metrics(ends[:2], frames=1000, threshold=0.5, window=3)["frames_to_threshold"]
+        == 1000.0
+    )  # two episodes only: censored at the budget
+    # window 1: every episode end is a full window
+    assert episode_metrics(ends, frames=1000, threshold=1.0, window=1)["frames_to_threshold"] == 100
+
+
+def test_episode_metrics_ignore_episodes_past_the_budget() -> None:
+    # SB3 finishes its last rollout: episodes may end after the budget of 1,000 frames
+    ends = [(850, False), (900, False), (1000, False), (1100, True), (1200, True)]
+    out = episode_metrics(ends, frames=1000, threshold=0.5, window=2)
+    assert out == {"success_rate": 0.0, "frames_to_threshold": 1000.0, "episodes": 3.0}
+
+
+def test_summary_recomputes_the_metrics_from_the_episode_ends() -> None:
+    cfg = MiniGridBenchConfig.smoke(frames=1000, window=2, threshold=0.5, seeds=2)
+    ends = {"frame": np.array([300, 900, 1100]), "success": np.array([True, True, True])}
+    stale = {"success_rate": 0.5, "frames_to_threshold": 1.0, "episodes": 9.0}
+    results = [
+        UnitResult(
+            unit_id=f"u{seed}",
+            experiment="minigrid",
+            method=arm,
+            seed=seed,
+            options=(("env", env),),
+            tables={"episodes": ends},
+            meta={"metrics": stale, "seconds": 1.0},
+        )
+        for env in cfg.envs
+        for arm in cfg.arms
+        for seed in cfg.seed_list
+    ]
+    assert unit_metrics(cfg, results[0]) == {
+        "success_rate": 1.0,
+        "frames_to_threshold": 900.0,
+        "episodes": 2.0,
+    }
+    cell = summarize_minigrid(cfg, results)["minigrid"][cfg.envs[0]][cfg.arms[0]]
+    assert cell["frames_to_threshold"]["per_seed"] == [900.0, 900.0]
+    assert cell["success_rate"]["per_seed"] == [1.0, 1.0]
 
 
 def test_config_validation_names_the_field() -> None:

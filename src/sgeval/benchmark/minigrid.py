@@ -50,6 +50,7 @@ __all__ = [
     "minigrid_spec",
     "run_minigrid_unit",
     "summarize_minigrid",
+    "unit_metrics",
 ]
 
 #: Benchmark environment name -> (MiniGrid id, whether it has the noisy-TV tile).
@@ -193,9 +194,14 @@ def _module(arm: str, cfg: MiniGridBenchConfig) -> Any:
 
 
 def episode_metrics(
-    ends: list[tuple[int, bool]], frames: int, threshold: float, window: int
+    ends: Sequence[tuple[int, bool]], frames: int, threshold: float, window: int
 ) -> dict[str, float]:
     """``success_rate`` and ``frames_to_threshold`` of one unit.
+
+    Only the episodes that end within the budget count: SB3 finishes its last rollout,
+    so a unit runs a few hundred frames past ``frames``.  ``frames_to_threshold`` is the
+    frame of the first episode end at which the last ``window`` episodes (a full window:
+    fewer have no rate) succeed at a rate of at least ``threshold``.
 
     Args:
         ends: ``(frame, success)`` of each episode end, in order.
@@ -203,20 +209,21 @@ def episode_metrics(
         threshold, window: see :class:`MiniGridBenchConfig`.
 
     Example:
-        >>> episode_metrics([(10, False), (20, True), (30, True)], 35, 0.5, 2)
+        >>> episode_metrics([(10, True), (20, False), (30, True), (40, True)], 35, 0.5, 2)
         {'success_rate': 1.0, 'frames_to_threshold': 20.0, 'episodes': 3.0}
     """
-    late = [s for f, s in ends if f > 0.8 * frames]
+    kept = [(f, bool(s)) for f, s in ends if f <= frames]
+    success = np.array([s for _, s in kept], dtype=float)
+    late = [s for f, s in kept if f > 0.8 * frames]
     reached = float(frames)
-    for i in range(len(ends)):
-        recent = [s for _, s in ends[max(0, i - window + 1) : i + 1]]
-        if len(recent) >= min(window, i + 1) and np.mean(recent) >= threshold:
-            reached = float(ends[i][0])
+    for i in range(window - 1, len(kept)):
+        if success[i - window + 1 : i + 1].mean() >= threshold:
+            reached = float(kept[i][0])
             break
     return {
         "success_rate": float(np.mean(late)) if late else 0.0,
         "frames_to_threshold": reached,
-        "episodes": float(len(ends)),
+        "episodes": float(len(kept)),
     }
 
 
@@ -318,14 +325,23 @@ def run_minigrid_unit(
     )
 
 
+def unit_metrics(cfg: MiniGridBenchConfig, result: UnitResult) -> dict[str, float]:
+    """:func:`episode_metrics` of a unit, from the episode ends its file stores (not from
+    the metrics its ``meta`` recorded: a summary always applies the current definition)."""
+    table = result.tables["episodes"]
+    ends = list(zip(table["frame"].tolist(), table["success"].tolist(), strict=True))
+    return episode_metrics(ends, cfg.frames, cfg.threshold, cfg.window)
+
+
 def summarize_minigrid(cfg: MiniGridBenchConfig, results: Sequence[UnitResult]) -> dict[str, Any]:
     """``{"minigrid": {env: {arm: {metric: mean_ci | {"mean"}}}}}`` over the seeds, each
-    with its ``per_seed`` values (a single seed gives only the mean)."""
+    with its ``per_seed`` values (a single seed gives only the mean), the metrics
+    computed from the units' episode ends (:func:`unit_metrics`)."""
     summary: dict[str, Any] = {}
     for env_name in cfg.envs:
         for arm in cfg.arms:
             rows = [
-                r.meta["metrics"]
+                unit_metrics(cfg, r)
                 for r in results
                 if dict(r.options).get("env") == env_name and r.method == arm
             ]
