@@ -156,7 +156,10 @@ def test_benchmark_folder_resumes_and_refuses_another_config(
     sessions = json.loads((tmp_path / "config.json").read_text())["sessions"]
     assert len(sessions) == 2
     assert main(["report", str(tmp_path)]) == 0  # redrawn from the checked unit files
-    assert "doorkey" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "doorkey" in printed and f"report: {tmp_path / 'report.md'}" in printed
+    report = (tmp_path / "report.md").read_text()
+    assert "| doorkey | none |" in report and "cannot be decided" in report
     with pytest.raises(ConfigError, match="frames"):
         run_benchmark(replace(cfg, frames=512), tmp_path, progress=False)
 
@@ -167,3 +170,49 @@ def test_benchmark_rejects_bad_arguments_before_writing(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="config"):
         run_benchmark({"frames": 1}, tmp_path / "b")  # type: ignore[arg-type]
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def _cell(mean: float, lo: float, hi: float, per_seed: list[float]) -> dict[str, object]:
+    return {"mean": mean, "ci95": [lo, hi], "per_seed": per_seed}
+
+
+def _table(tv_sge: tuple[float, float], tv_icm: tuple[float, float]) -> dict[str, object]:
+    rate = _cell(0.5, 0.4, 0.6, [0.5, 0.5])
+    return {
+        "doorkey": {
+            "none": {"success_rate": rate, "frames_to_threshold": _cell(500, 400, 600, [1, 2])},
+            "sge-proposed": {
+                "success_rate": rate,
+                "frames_to_threshold": _cell(650, 550, 750, [600, 1000]),
+            },
+        },
+        "doorkey-tv": {
+            "sge-proposed": {
+                "success_rate": rate,
+                "frames_to_threshold": _cell(sum(tv_sge) / 2, *tv_sge, [1, 2]),
+            },
+            "icm": {
+                "success_rate": rate,
+                "frames_to_threshold": _cell(sum(tv_icm) / 2, *tv_icm, [1, 2]),
+            },
+            "rnd": {
+                "success_rate": rate,
+                "frames_to_threshold": _cell(900, 850, 950, [1, 2]),
+            },
+        },
+    }
+
+
+def test_minigrid_criterion_known_answers() -> None:
+    from sgeval.benchmark.report import minigrid_criterion, minigrid_markdown
+
+    met = minigrid_criterion(_table((100.0, 200.0), (300.0, 400.0)))
+    assert [line.rsplit(": ", 1)[1] for line in met] == ["met", "met", "met"]
+    # intervals that touch overlap: not met against icm; doorkey part unchanged
+    touching = minigrid_criterion(_table((100.0, 300.0), (300.0, 400.0)))
+    assert [line.rsplit(": ", 1)[1] for line in touching] == ["not met", "met", "met"]
+    missing = minigrid_criterion({"doorkey": {}})
+    assert all(line.endswith("cannot be decided") for line in missing)
+    # one seed reached the budget of 1,000 frames in doorkey/sge-proposed: 1 of 2 reached
+    md = minigrid_markdown(_table((100.0, 200.0), (300.0, 400.0)), frames=1000)
+    assert "| doorkey | sge-proposed | 0.500 [0.400, 0.600] | 650.0 [550.0, 750.0] | 1 / 2 |" in md

@@ -6,6 +6,9 @@
   trailing moving average (the layout switch marked on the vibration grid);
 * ``report.md``: the table of every metric (mean and 95% CI), the settings, the
   per-method wall time and the provenance.
+
+A MiniGrid folder gets a ``report.md`` only (:func:`write_minigrid_report`): its table,
+the per-seed values, the pre-registered criterion, the cost and the provenance.
 """
 
 from __future__ import annotations
@@ -31,10 +34,13 @@ from sgeval.runs.store import atomic_write, save_figure
 
 __all__ = [
     "METHOD_COLOURS",
+    "minigrid_criterion",
+    "minigrid_markdown",
     "plot_actions_per_episode",
     "plot_metrics",
     "summary_markdown",
     "write_bench_report",
+    "write_minigrid_report",
 ]
 
 METHOD_COLOURS: dict[str, str] = {
@@ -207,3 +213,154 @@ def write_bench_report(result: RunResult, *, window: int = 10) -> dict[str, Path
     atomic_write(report, ("\n".join(lines) + "\n").encode())
     files["report"] = report
     return files
+
+
+# --------------------------------------------------------------------------- MiniGrid
+
+
+def _cell(s: Mapping[str, Any]) -> str:
+    if "ci95" not in s:
+        return _fmt(s["mean"])
+    lo, hi = s["ci95"]
+    return f"{_fmt(s['mean'])} [{_fmt(lo)}, {_fmt(hi)}]"
+
+
+def minigrid_markdown(table: Mapping[str, Any], frames: int) -> str:
+    """One row per (env, arm): ``success_rate`` and ``frames_to_threshold`` as
+    ``mean [lo, hi]`` (95% Student t over seeds), and how many seeds reached the
+    threshold within the budget ``frames`` (the others are censored at ``frames``).
+
+    Args:
+        table: ``summary.json["minigrid"]``.
+        frames: the budget per unit.
+    """
+    rows = []
+    for env_name, arms in table.items():
+        for arm, cells in arms.items():
+            per_seed = cells["frames_to_threshold"]["per_seed"]
+            reached = sum(1 for v in per_seed if v < frames)
+            rows.append(
+                [
+                    env_name,
+                    arm,
+                    _cell(cells["success_rate"]),
+                    _cell(cells["frames_to_threshold"]),
+                    f"{reached} / {len(per_seed)}",
+                ]
+            )
+    return markdown_table(
+        ["env", "arm", "success_rate", "frames_to_threshold", "seeds reaching it"], rows
+    )
+
+
+def _per_seed_markdown(table: Mapping[str, Any]) -> str:
+    rows = []
+    for env_name, arms in table.items():
+        for arm, cells in arms.items():
+            rows.append(
+                [
+                    env_name,
+                    arm,
+                    ", ".join(f"{v:.2f}" for v in cells["success_rate"]["per_seed"]),
+                    ", ".join(f"{v:,.0f}" for v in cells["frames_to_threshold"]["per_seed"]),
+                ]
+            )
+    return markdown_table(
+        ["env", "arm", "success_rate per seed", "frames_to_threshold per seed"], rows
+    )
+
+
+def minigrid_criterion(table: Mapping[str, Any]) -> list[str]:
+    """The pre-registered criterion of ``docs/benchmark.md`` ("What would count as SGE
+    winning"), part by part, as Markdown lines; each part says ``met`` or ``not met``
+    (or why it cannot be decided: an arm or env missing, or one seed, no interval).
+
+    On ``doorkey-tv``, ``sge-proposed`` reaches the threshold in fewer frames than
+    ``icm`` and ``rnd`` with non-overlapping 95% intervals; on ``doorkey`` it is not
+    worse than ``none`` (intervals overlap, or it is better)."""
+
+    def interval(env_name: str, arm: str) -> tuple[float, float] | None:
+        cell = table.get(env_name, {}).get(arm, {}).get("frames_to_threshold", {})
+        return (float(cell["ci95"][0]), float(cell["ci95"][1])) if "ci95" in cell else None
+
+    lines = []
+    sge = interval("doorkey-tv", "sge-proposed")
+    for rival in ("icm", "rnd"):
+        other = interval("doorkey-tv", rival)
+        if sge is None or other is None:
+            lines.append(f"- doorkey-tv, sge-proposed faster than {rival}: cannot be decided")
+            continue
+        met = sge[1] < other[0]
+        lines.append(
+            f"- doorkey-tv, sge-proposed faster than {rival} with non-overlapping intervals "
+            f"([{_fmt(sge[0])}, {_fmt(sge[1])}] against [{_fmt(other[0])}, "
+            f"{_fmt(other[1])}]): {'met' if met else 'not met'}"
+        )
+    mine, base = interval("doorkey", "sge-proposed"), interval("doorkey", "none")
+    if mine is None or base is None:
+        lines.append("- doorkey, sge-proposed not worse than none: cannot be decided")
+    else:
+        met = mine[0] <= base[1]  # overlapping, or entirely below (fewer frames)
+        lines.append(
+            f"- doorkey, sge-proposed not worse than none (intervals overlap or it is "
+            f"faster: [{_fmt(mine[0])}, {_fmt(mine[1])}] against [{_fmt(base[0])}, "
+            f"{_fmt(base[1])}]): {'met' if met else 'not met'}"
+        )
+    return lines
+
+
+def write_minigrid_report(result: RunResult) -> dict[str, Path]:
+    """Write ``report.md`` into a MiniGrid run folder (the summary is the one
+    :func:`~sgeval.benchmark.minigrid.summarize_minigrid` builds from the unit files).
+
+    Returns:
+        ``{"report": path}``.
+    """
+    out = result.out_dir
+    cfg = result.config
+    table = result.summary["minigrid"]
+    command = command_line(out)
+    seconds: dict[str, float] = {}
+    for r in result.results:
+        seconds[r.method] = seconds.get(r.method, 0.0) + float(r.meta.get("seconds", np.nan))
+    cost = markdown_table(
+        ["arm", "unit wall time, sum (s)"], [[arm, f"{secs:,.0f}"] for arm, secs in seconds.items()]
+    )
+    criterion = minigrid_criterion(table)
+    verdict = "met" if all(line.endswith(": met") for line in criterion) else "not met"
+    lines = [
+        "# MiniGrid benchmark: PPO with none, count, ICM, RND and SGE",
+        "",
+        f"Command: `{command}`" if command else "Command: not recorded in config.json.",
+        "",
+        f"Mean over seeds {list(cfg.seed_list)} with the 95% Student t-interval "
+        "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1; it can leave [0, 1] for the "
+        f"success rate). `frames_to_threshold` is censored at the budget ({cfg.frames:,} "
+        "frames) for a seed that never reaches the threshold, so its mean then understates "
+        "the time. Metrics are computed from the episode ends stored in the unit files.",
+        "",
+        minigrid_markdown(table, cfg.frames),
+        "",
+        "Per seed:",
+        "",
+        _per_seed_markdown(table),
+        "",
+        f"## The pre-registered criterion: {verdict}",
+        "",
+        *criterion,
+        "",
+        "## Settings",
+        "",
+        *[f"- `{k}` = `{v}`" for k, v in cfg.to_dict().items()],
+        "",
+        "## Cost",
+        "",
+        cost,
+        "",
+        "## Provenance",
+        "",
+    ]
+    lines += provenance_lines(out)
+    report = out / "report.md"
+    atomic_write(report, ("\n".join(lines) + "\n").encode())
+    return {"report": report}

@@ -349,11 +349,15 @@ def _report(args: argparse.Namespace) -> int:
 
 def _report_minigrid(folder: Path) -> int:
     """A MiniGrid folder has no plots: print its summary, from its unit files (checked as
-    a resume checks them)."""
+    a resume checks them), and write its ``report.md``."""
+    from sgeval.benchmark.report import write_minigrid_report
     from sgeval.benchmark.run import load_benchmark
     from sgeval.cli.bench import print_minigrid_summary
 
-    print_minigrid_summary(load_benchmark(folder).summary["minigrid"])
+    result = load_benchmark(folder)
+    print_minigrid_summary(result.summary["minigrid"])
+    for name, path in sorted(write_minigrid_report(result).items()):
+        print(f"{name}: {path}")
     return 0
 
 
