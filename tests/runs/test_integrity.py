@@ -233,6 +233,29 @@ def test_resume_with_other_code_is_refused_unless_allowed(reference: Path, tmp_p
     run_experiment(CFG, out, progress=False)
 
 
+def test_report_provenance_lists_every_session(reference: Path, tmp_path: Path) -> None:
+    from sgeval.runs.report import provenance_lines
+
+    out = _fresh_copy(reference, tmp_path)
+    _set_last_code(out, commit="0" * 40, dirty=True, diff_sha256="f" * 64)
+    run_experiment(CFG, out, progress=False, allow_code_change=True)
+    path = out / "config.json"
+    cfg = json.loads(path.read_text())
+    cfg["sessions"].insert(0, {"started_at": "2026-01-01T00:00:00Z", "code": {"commit": "a" * 40}})
+    path.write_text(json.dumps(cfg))  # a first session that was killed: no end recorded
+    lines = provenance_lines(out)
+    bullets = [line for line in lines if line.startswith("- ")]
+    assert len(bullets) == len(cfg["sessions"]) == 3
+    assert (
+        bullets[0] == "- 2026-01-01T00:00:00Z, commit aaaaaaa: did not finish (stopped or killed)"
+    )
+    assert "commit 0000000+dirty: " in bullets[1]
+    assert bullets[2].endswith(
+        "0 unit(s) run in " + f"{cfg['sessions'][2]['wall_time_s']:,.1f} s; "
+        "resumed under changed code (--allow-code-change)"
+    )
+
+
 def test_cli_code_change_refusal_names_the_flag(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

@@ -80,14 +80,33 @@ def actions_matrix(
 
 
 def provenance_lines(out_dir: Path) -> list[str]:
-    """The package versions and the commit a run folder's ``config.json`` records, as two
-    Markdown lines (none when the folder has no ``config.json``)."""
+    """The package versions, the commit and the sessions a run folder's ``config.json``
+    records, as Markdown lines (none when the folder has no ``config.json``): one bullet
+    per session with its start, commit (``+dirty``), units run and wall time where it
+    finished, and whether it was allowed to resume under changed code."""
     path = Path(out_dir) / "config.json"
     if not path.exists():
         return []
     data = json.loads(path.read_text())
     vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
-    return [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
+    lines = [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
+    sessions = data.get("sessions") or []
+    if sessions:
+        lines += ["", "Sessions:", ""]
+    for s in sessions:
+        code = s.get("code") or {}
+        commit = str(code.get("commit") or "unknown")[:7] + ("+dirty" if code.get("dirty") else "")
+        if "wall_time_s" in s:
+            end = f"{s.get('n_run', '?')} unit(s) run in {float(s['wall_time_s']):,.1f} s"
+        else:
+            end = "did not finish (stopped or killed)"
+        flag = (
+            "; resumed under changed code (--allow-code-change)"
+            if s.get("allow_code_change")
+            else ""
+        )
+        lines.append(f"- {s.get('started_at', '?')}, commit {commit}: {end}{flag}")
+    return lines
 
 
 def command_line(out_dir: Path) -> str | None:
