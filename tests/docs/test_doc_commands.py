@@ -17,7 +17,8 @@ Each command then gets one test (its id is ``file:line``, e.g. ``reproduction.md
 * a ``python`` script or module gets its budget from :data:`SCRIPT_BUDGETS` and runs
   the same way (its own argparse rejects a flag that no longer exists);
 * a command that cannot run in a test is in :data:`NOT_RUN` with the reason, and gets a
-  static check instead (``make -n TARGET``, ``bash -n SCRIPT``).
+  static check instead (``make -n TARGET``, ``bash -n SCRIPT``; an ``sgeval`` command
+  must parse, and ``sgeval report DIR`` needs a run folder at ``DIR`` in the repo).
 
 A documented command that is in none of these tables fails its test, and so does an
 entry of :data:`NOT_RUN` that no document shows any more.
@@ -138,6 +139,9 @@ NOT_RUN: dict[str, str] = {
     "make test": "builds the dev .venv and runs ruff, mypy and the whole suite (this test "
     "included)",
     "bash studies/table9_family.sh": "the pre-registered family study: hours on 2 cores",
+    "sgeval report studies/minigrid/full": "rewrites report.md of the committed 50-unit "
+    "MiniGrid study; `sgeval report` on a MiniGrid folder is tested in "
+    "tests/benchmark/test_minigrid.py",
 }
 
 # placeholders of a synopsis; "..." takes a value the option accepts
@@ -368,6 +372,10 @@ def static_check(tokens: list[str]) -> None:
         script = REPO / tokens[1]
         assert script.is_file(), f"{tokens[1]} does not exist"
         subprocess.run(["bash", "-n", str(script)], check=True)
+    elif tokens[0] == "sgeval":
+        parse_sgeval(tokens[1:])  # it still parses with the real parser
+        if tokens[1] == "report":
+            assert (REPO / tokens[2] / "config.json").is_file(), f"{tokens[2]} holds no run"
     else:
         pytest.fail(f"no static check for `{' '.join(tokens)}`")
 
