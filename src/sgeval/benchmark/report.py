@@ -13,7 +13,7 @@ the per-seed values, the pre-registered criterion, the cost and the provenance.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -193,26 +193,43 @@ def write_bench_report(result: RunResult, *, window: int = 10) -> dict[str, Path
         "",
         "![actions per episode](bench_actions.png)",
         "",
-        "## Settings",
-        "",
-        *[f"- `{k}` = `{v}`" for k, v in cfg.to_dict().items()],
-        f"- weight per method: {weights}",
-        "",
-        "## Cost",
-        "",
+    ]
+    cost = [
         _wall_table(result),
         "",
         f"This call: {result.n_run} unit(s) run, {result.n_skipped} found finished, "
         f"{result.wall_time_s:.1f} s wall time.",
+    ]
+    files["report"] = _write_report(
+        result, lines, cost, extra_settings=[f"- weight per method: {weights}"]
+    )
+    return files
+
+
+def _write_report(
+    result: RunResult, body: list[str], cost: list[str], *, extra_settings: Sequence[str] = ()
+) -> Path:
+    """``report.md`` of a run folder: ``body``, then the settings (the config's fields and
+    ``extra_settings``), the cost and the provenance, written atomically."""
+    out = result.out_dir
+    lines = [
+        *body,
+        "## Settings",
+        "",
+        *[f"- `{k}` = `{v}`" for k, v in result.config.to_dict().items()],
+        *extra_settings,
+        "",
+        "## Cost",
+        "",
+        *cost,
         "",
         "## Provenance",
         "",
+        *provenance_lines(out),
     ]
-    lines += provenance_lines(out)
     report = out / "report.md"
     atomic_write(report, ("\n".join(lines) + "\n").encode())
-    files["report"] = report
-    return files
+    return report
 
 
 # --------------------------------------------------------------------------- MiniGrid
@@ -349,18 +366,5 @@ def write_minigrid_report(result: RunResult) -> dict[str, Path]:
         "",
         *criterion,
         "",
-        "## Settings",
-        "",
-        *[f"- `{k}` = `{v}`" for k, v in cfg.to_dict().items()],
-        "",
-        "## Cost",
-        "",
-        cost,
-        "",
-        "## Provenance",
-        "",
     ]
-    lines += provenance_lines(out)
-    report = out / "report.md"
-    atomic_write(report, ("\n".join(lines) + "\n").encode())
-    return {"report": report}
+    return {"report": _write_report(result, lines, [cost])}
