@@ -62,6 +62,14 @@ def _fmt(x: float) -> str:
     return f"{x:.3f}"
 
 
+def _cell(s: Mapping[str, Any]) -> str:
+    """``mean [lo, hi]`` of a summary cell (the mean alone when it has no interval)."""
+    if "ci95" not in s:
+        return _fmt(s["mean"])
+    lo, hi = s["ci95"]
+    return f"{_fmt(s['mean'])} [{_fmt(lo)}, {_fmt(hi)}]"
+
+
 def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
     """One row per method, one column per metric: ``mean [lo, hi]`` (95% interval: the
     t-interval, or the bootstrap interval for the bounded metrics, as each cell's
@@ -76,9 +84,7 @@ def summary_markdown(kind: str, table: Mapping[str, Any]) -> str:
     for method, per in table.items():
         row = [method]
         for name in names:
-            s = per[name]
-            lo, hi = s["ci95"]
-            row.append(f"{_fmt(s['mean'])} [{_fmt(lo)}, {_fmt(hi)}]")
+            row.append(_cell(per[name]))
         rows.append(row)
     return markdown_table(["method", *names], rows)
 
@@ -233,13 +239,6 @@ def _write_report(
 
 
 # --------------------------------------------------------------------------- MiniGrid
-
-
-def _cell(s: Mapping[str, Any]) -> str:
-    if "ci95" not in s:
-        return _fmt(s["mean"])
-    lo, hi = s["ci95"]
-    return f"{_fmt(s['mean'])} [{_fmt(lo)}, {_fmt(hi)}]"
 
 
 def minigrid_markdown(table: Mapping[str, Any], frames: int) -> str:
