@@ -204,15 +204,25 @@ def _table(tv_sge: tuple[float, float], tv_icm: tuple[float, float]) -> dict[str
 
 
 def test_minigrid_criterion_known_answers() -> None:
-    from sgeval.benchmark.report import minigrid_criterion, minigrid_markdown
+    from sgeval.benchmark.report import criterion_verdict, minigrid_criterion, minigrid_markdown
 
     met = minigrid_criterion(_table((100.0, 200.0), (300.0, 400.0)))
-    assert [line.rsplit(": ", 1)[1] for line in met] == ["met", "met", "met"]
+    assert [part.met for part in met] == [True, True, True]
+    assert criterion_verdict(met) == "met"
+    assert met[0].markdown() == (
+        "- doorkey-tv, sge-proposed faster than icm with non-overlapping intervals "
+        "([100.0, 200.0] against [300.0, 400.0]): met"
+    )
     # intervals that touch overlap: not met against icm; doorkey part unchanged
     touching = minigrid_criterion(_table((100.0, 300.0), (300.0, 400.0)))
-    assert [line.rsplit(": ", 1)[1] for line in touching] == ["not met", "met", "met"]
+    assert [part.met for part in touching] == [False, True, True]
+    assert criterion_verdict(touching) == "not met"
+    assert touching[0].markdown().endswith(": not met")
     missing = minigrid_criterion({"doorkey": {}})
-    assert all(line.endswith("cannot be decided") for line in missing)
+    assert [part.met for part in missing] == [None, None, None]
+    assert all(part.markdown().endswith(": cannot be decided") for part in missing)
+    assert criterion_verdict(missing) == "not met"
+    assert criterion_verdict([]) == "not met"
     # one seed reached the budget of 1,000 frames in doorkey/sge-proposed: 1 of 2 reached
     md = minigrid_markdown(_table((100.0, 200.0), (300.0, 400.0)), frames=1000)
     assert "| doorkey | sge-proposed | 0.500 [0.400, 0.600] | 650.0 [550.0, 750.0] | 1 / 2 |" in md

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -34,6 +34,8 @@ from sgeval.runs.store import atomic_write, save_figure
 
 __all__ = [
     "METHOD_COLOURS",
+    "CriterionPart",
+    "criterion_verdict",
     "minigrid_criterion",
     "minigrid_markdown",
     "plot_actions_per_episode",
@@ -286,43 +288,68 @@ def _per_seed_markdown(table: Mapping[str, Any]) -> str:
     )
 
 
-def minigrid_criterion(table: Mapping[str, Any]) -> list[str]:
+class CriterionPart(NamedTuple):
+    """One part of the pre-registered MiniGrid criterion."""
+
+    text: str
+    """What the part compares, with the intervals compared."""
+    met: bool | None
+    """Whether it holds; ``None`` when it cannot be decided (an arm or env missing, or
+    one seed, so no interval)."""
+
+    def markdown(self) -> str:
+        """The part as one Markdown list item ending in its status."""
+        status = "cannot be decided" if self.met is None else ("met" if self.met else "not met")
+        return f"- {self.text}: {status}"
+
+
+def minigrid_criterion(table: Mapping[str, Any]) -> list[CriterionPart]:
     """The pre-registered criterion of ``docs/benchmark.md`` ("What would count as SGE
-    winning"), part by part, as Markdown lines; each part says ``met`` or ``not met``
-    (or why it cannot be decided: an arm or env missing, or one seed, no interval).
+    winning"), part by part.
 
     On ``doorkey-tv``, ``sge-proposed`` reaches the threshold in fewer frames than
     ``icm`` and ``rnd`` with non-overlapping 95% intervals; on ``doorkey`` it is not
-    worse than ``none`` (intervals overlap, or it is better)."""
+    worse than ``none`` (intervals overlap, or it is better).  The criterion is met
+    only when every part is (:func:`criterion_verdict`)."""
 
     def interval(env_name: str, arm: str) -> tuple[float, float] | None:
         cell = table.get(env_name, {}).get(arm, {}).get("frames_to_threshold", {})
         return (float(cell["ci95"][0]), float(cell["ci95"][1])) if "ci95" in cell else None
 
-    lines = []
+    def against(a: tuple[float, float], b: tuple[float, float]) -> str:
+        return f"[{_fmt(a[0])}, {_fmt(a[1])}] against [{_fmt(b[0])}, {_fmt(b[1])}]"
+
+    parts = []
     sge = interval("doorkey-tv", "sge-proposed")
     for rival in ("icm", "rnd"):
         other = interval("doorkey-tv", rival)
         if sge is None or other is None:
-            lines.append(f"- doorkey-tv, sge-proposed faster than {rival}: cannot be decided")
+            parts.append(CriterionPart(f"doorkey-tv, sge-proposed faster than {rival}", None))
             continue
-        met = sge[1] < other[0]
-        lines.append(
-            f"- doorkey-tv, sge-proposed faster than {rival} with non-overlapping intervals "
-            f"([{_fmt(sge[0])}, {_fmt(sge[1])}] against [{_fmt(other[0])}, "
-            f"{_fmt(other[1])}]): {'met' if met else 'not met'}"
+        parts.append(
+            CriterionPart(
+                f"doorkey-tv, sge-proposed faster than {rival} with non-overlapping "
+                f"intervals ({against(sge, other)})",
+                sge[1] < other[0],
+            )
         )
     mine, base = interval("doorkey", "sge-proposed"), interval("doorkey", "none")
     if mine is None or base is None:
-        lines.append("- doorkey, sge-proposed not worse than none: cannot be decided")
+        parts.append(CriterionPart("doorkey, sge-proposed not worse than none", None))
     else:
-        met = mine[0] <= base[1]  # overlapping, or entirely below (fewer frames)
-        lines.append(
-            f"- doorkey, sge-proposed not worse than none (intervals overlap or it is "
-            f"faster: [{_fmt(mine[0])}, {_fmt(mine[1])}] against [{_fmt(base[0])}, "
-            f"{_fmt(base[1])}]): {'met' if met else 'not met'}"
+        parts.append(
+            CriterionPart(
+                "doorkey, sge-proposed not worse than none (intervals overlap or it is "
+                f"faster: {against(mine, base)})",
+                mine[0] <= base[1],  # overlapping, or entirely below (fewer frames)
+            )
         )
-    return lines
+    return parts
+
+
+def criterion_verdict(parts: Sequence[CriterionPart]) -> str:
+    """``"met"`` when every part is met, else ``"not met"`` (an undecided part included)."""
+    return "met" if parts and all(p.met is True for p in parts) else "not met"
 
 
 def write_minigrid_report(result: RunResult) -> dict[str, Path]:
@@ -343,7 +370,6 @@ def write_minigrid_report(result: RunResult) -> dict[str, Path]:
         ["arm", "unit wall time, sum (s)"], [[arm, f"{secs:,.0f}"] for arm, secs in seconds.items()]
     )
     criterion = minigrid_criterion(table)
-    verdict = "met" if all(line.endswith(": met") for line in criterion) else "not met"
     lines = [
         "# MiniGrid benchmark: PPO with none, count, ICM, RND and SGE",
         "",
@@ -361,9 +387,9 @@ def write_minigrid_report(result: RunResult) -> dict[str, Path]:
         "",
         _per_seed_markdown(table),
         "",
-        f"## The pre-registered criterion: {verdict}",
+        f"## The pre-registered criterion: {criterion_verdict(criterion)}",
         "",
-        *criterion,
+        *(part.markdown() for part in criterion),
         "",
     ]
     return {"report": _write_report(result, lines, [cost])}
