@@ -31,6 +31,7 @@ from sgeval.benchmark.loop import bench_seeds
 from sgeval.benchmark.stats import mean_ci, summarize_metrics
 from sgeval.cli.bench import add_bench_parser, bench_config_from_args, run_bench_command
 from sgeval.errors import ConfigError, InputError
+from sgeval.runs.report import command_line
 
 
 def tiny_tv(**changes: Any) -> NoisyTVConfig:
@@ -433,7 +434,9 @@ def test_cli_runs_and_reports(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert run_bench_command(_parse(argv)) == 0
     out = capsys.readouterr().out
     assert "total_actions" in out and "summary.json" in out
-    assert "Command: `sgeval " in (tmp_path / "report.md").read_text()  # from config.json
+    # the command of config.json's argv (here pytest's: the run started in this process)
+    command = command_line(tmp_path)
+    assert command is not None and f"Command: `{command}`" in (tmp_path / "report.md").read_text()
     bad = ["bench", "noisy-tv", "--out", str(tmp_path / "b"), "--seeds", "1", "--no-progress"]
     with pytest.raises(SystemExit):
         _parse(bad)  # the flag's range comes from the config's constraint

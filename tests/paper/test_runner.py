@@ -291,6 +291,8 @@ def test_load_experiment(tmp_path: Path, cfg9: Table9Config) -> None:
     res = run_experiment(cfg9, tmp_path, progress=False)
     back = load_experiment(tmp_path)
     assert back.config == cfg9 and back.summary == res.summary
+    # loading runs nothing: every unit was found finished
+    assert (back.n_run, back.n_skipped) == (0, len(res.units))
     np.testing.assert_array_equal(back.table("trials")["actions"], res.table("trials")["actions"])
     (tmp_path / "units" / "table9_previous_seed0_base.npz").unlink()
     with pytest.raises(ConfigError, match="unfinished"):

@@ -256,6 +256,32 @@ def test_report_provenance_lists_every_session(reference: Path, tmp_path: Path) 
     )
 
 
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (
+            ["/venv/bin/sgeval", "reproduce", "table9", "--jobs", "2"],
+            "sgeval reproduce table9 --jobs 2",
+        ),
+        (["/src/sgeval/cli/__main__.py", "sweep", "--out", "a b"], "sgeval sweep --out 'a b'"),
+        (
+            ["benchmarks/bench_table9.py", "--engine", "fast"],
+            "python benchmarks/bench_table9.py --engine fast",
+        ),
+        (["ipykernel_launcher", "-f", "k.json"], "ipykernel_launcher -f k.json"),
+        ([], None),
+    ],
+)
+def test_command_line_names_the_program_that_started_the_run(
+    tmp_path: Path, argv: list[str], expected: str | None
+) -> None:
+    from sgeval.runs.report import command_line
+
+    (tmp_path / "config.json").write_text(json.dumps({"sessions": [{"argv": argv}]}))
+    assert command_line(tmp_path) == expected
+    assert command_line(tmp_path / "missing") is None
+
+
 def test_cli_code_change_refusal_names_the_flag(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

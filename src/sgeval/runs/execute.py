@@ -586,7 +586,8 @@ def load_run(
     for key, name in (extra_files or {}).items():
         if (out / name).exists():
             files[key] = out / name
-    return _result(spec, out, results, _summary(spec, results), files)
+    summary = _summary(spec, results)
+    return _result(spec, out, results, summary, files, n_skipped=len(results))
 
 
 def _summary(spec: RunSpec, results: tuple[UnitResult, ...]) -> dict[str, Any]:

@@ -110,8 +110,12 @@ def provenance_lines(out_dir: Path) -> list[str]:
 
 
 def command_line(out_dir: Path) -> str | None:
-    """The ``sgeval`` command line that started a run folder, from the first session's
-    ``argv`` in its ``config.json`` (None when it is not recorded or unreadable)."""
+    """The command line that started a run folder, from the first session's ``argv`` in
+    its ``config.json`` (None when it is not recorded or unreadable).
+
+    The program is written as ``sgeval`` when it was the command-line interface (the
+    ``sgeval`` script or ``python -m sgeval.cli``), as ``python SCRIPT`` when it was a
+    Python script (``benchmarks/bench_table9.py``), and as recorded otherwise."""
     try:
         data = json.loads((Path(out_dir) / "config.json").read_text())
     except (OSError, ValueError):
@@ -121,4 +125,11 @@ def command_line(out_dir: Path) -> str | None:
         argv = data["sessions"][0].get("argv")
     if not isinstance(argv, list) or not argv:
         return None
-    return " ".join(["sgeval", *(shlex.quote(str(a)) for a in argv[1:])])
+    program = str(argv[0]).replace("\\", "/")
+    if program.rsplit("/", 1)[-1] == "sgeval" or program.endswith("sgeval/cli/__main__.py"):
+        head = ["sgeval"]
+    elif program.endswith(".py"):
+        head = ["python", shlex.quote(program)]
+    else:
+        head = [shlex.quote(program)]
+    return " ".join([*head, *(shlex.quote(str(a)) for a in argv[1:])])

@@ -98,7 +98,8 @@ class RunResult:
             the id and array checksum of every unit it was built from.
         files: name -> path of each file written (``config``, ``trials``, ...).
         n_run: units run by this call (0 when loaded).
-        n_skipped: units found finished in ``out_dir`` and not run again.
+        n_skipped: units found finished in ``out_dir`` and not run again (every unit
+            when loaded).
         wall_time_s: this call's wall time.
     """
 
