@@ -14,7 +14,9 @@
 
 Never compile :func:`exp_reduce`, or anything that inlines it, with ``fastmath``
 including ``reassoc``: LLVM then folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the
-result silently becomes ``2^k``.  Nothing in this package uses ``fastmath``.
+result silently becomes ``2^k``.  The only fast-math flags in this package are
+:data:`NO_NAN`, on the fast engine's working-set reductions (:mod:`.warm`), which call no
+``exp``.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = [
+    "NO_NAN",
     "dot_fma",
     "dot_plain",
     "exp_fast",
@@ -197,6 +200,13 @@ def dot_plain(a: Any, b: Any, n: int) -> float:
         s += a[i] * b[i]
     return s
 
+
+NO_NAN = frozenset({"nnan", "nsz"})
+"""``fastmath`` flags that change no result of a function whose operands are never NaN
+and that never observes the sign of a zero: without NaNs ``llvm.maxnum``/``minnum``
+lower to one ``vmaxpd``/``vminpd`` instead of a compare and blend per lane, and ``nsz``
+lets LLVM choose either zero among equal ones.  No ``reassoc``, ``contract`` or ``ninf``
+(the reductions use infinite sentinels)."""
 
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01

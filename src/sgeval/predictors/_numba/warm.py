@@ -17,8 +17,13 @@ pass over the pairs:
 * no shrinking: for ``l <= 100`` pairs a full vector pass is cheaper than the
   bookkeeping of an active set.
 
-The two-variable step and the intercept rule are libsvm's (:mod:`.smo`).  Nothing here
-uses ``fastmath`` (see :mod:`.numerics` for why it must not).
+The two-variable step and the intercept rule are libsvm's (:mod:`.smo`).  The three
+working-set passes are compiled with :data:`.numerics.NO_NAN` (``nnan``, ``nsz``), which
+changes none of their results: their operands are never NaN (finite inputs; kernel
+values in ``[0, 1]``; reciprocal curvatures at most ``1 / 2.2e-16``, since an RBF
+``quad = 2 - 2 K`` is 0, which becomes ``TAU``, or at least one ulp of 2), and they
+compare zeros only with ``==``.  Nothing else here uses ``fastmath`` (see
+:mod:`.numerics` for why ``exp`` must not).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, exp_poly7, select, vmax, vmin
+from sgeval.predictors._numba.numerics import NO_NAN, dot_fma, exp_poly7, select, vmax, vmin
 from sgeval.predictors._numba.smo import TAU, clip_step, rho_add, rho_final, rho_start, status
 from sgeval.predictors._numba.window import (
     F_KGAMMA,
@@ -160,7 +165,7 @@ def _recip_row(st: State, ci: int, n: int) -> None:
     st.rvalid[ci] = 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _violators(n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float) -> float:
     """Maximum of ``-y G`` over the variables in ``I_up`` (a vector reduction of loads
     only, so the vectoriser needs no aliasing checks)."""
@@ -171,7 +176,7 @@ def _violators(n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: fl
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _find_violator(
     n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, v: float
 ) -> int:
@@ -212,7 +217,7 @@ def _objectives(
     return o1, o2, select(low_p, g, -np.inf), select(low_n, -h, -np.inf)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _partner(
     n: int,
     ap: Any,

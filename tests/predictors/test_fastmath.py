@@ -1,0 +1,81 @@
+"""The compiled engines' fast-math flags change no result.
+
+The one flag set in use is ``numerics.NO_NAN`` (``nnan``, ``nsz``), on the fast engine's
+working-set passes: no ``reassoc`` (it breaks ``exp_reduce``), no ``contract`` (it fuses
+a multiply and an add into a different rounding) and no ``ninf`` (the reductions use
+infinite sentinels); and no function with fast-math flags calls an ``exp``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+import numpy as np
+import pytest
+from numba import njit
+from numba.core.registry import CPUDispatcher
+
+import sgeval.predictors._numba as numba_pkg
+from sgeval.predictors import SVRPredictor
+from sgeval.predictors._numba import warm
+from sgeval.predictors._numba.numerics import NO_NAN
+from sgeval.predictors._numba.window import I_NP
+
+MODULES = [
+    importlib.import_module(f"{numba_pkg.__name__}.{m.name}")
+    for m in pkgutil.iter_modules(numba_pkg.__path__)
+] + [importlib.import_module("sgeval.evaluators._kernel")]
+EXPS = {"exp_poly7", "exp_fast", "exp_reduce", "exp_poly7_array", "exp_fast_array", "_kval"}
+
+
+def _dispatchers() -> list[tuple[str, CPUDispatcher]]:
+    return [
+        (f"{mod.__name__}.{name}", obj)
+        for mod in MODULES
+        for name, obj in vars(mod).items()
+        if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == mod.__name__
+    ]
+
+
+def test_no_nan_is_the_only_flag_set() -> None:
+    assert frozenset({"nnan", "nsz"}) == NO_NAN
+    flagged = {}
+    for name, disp in _dispatchers():
+        flags = disp.targetoptions.get("fastmath", False)
+        assert flags is False or set(flags) <= NO_NAN, name
+        if flags:
+            flagged[name] = disp
+            assert not EXPS & set(disp.py_func.__code__.co_names), f"{name} calls an exp"
+    assert sorted(flagged) == sorted(
+        f"{warm.__name__}.{n}" for n in ("_find_violator", "_partner", "_violators")
+    )
+
+
+@pytest.mark.parametrize("features", ["ar", "time"])
+def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
+    # the same three passes compiled without flags choose the same working sets
+    plain = {
+        n: njit(error_model="numpy")(getattr(warm, n).py_func)
+        for n in ("_violators", "_find_violator", "_partner")
+    }
+    rng = np.random.default_rng(7)
+    p = SVRPredictor(engine="fast", features=features, gamma="scale")
+    for psi in 2.5 * rng.uniform(-1.0, 1.0, 60):
+        p.update(float(psi))
+    p.predict_next()  # a solved state: multipliers at both bounds and free
+    st, sc = p._st, p._sc
+    n = int(st.ints[I_NP])
+    C, two_eps, tol = p._pr.C, 2.0 * p._pr.epsilon, p._pr.tol
+    for c in range(n):
+        sc.gp[c] = p._pr.epsilon - st.Py[c]
+        warm._recip_row(st, c, n)
+    for shift in np.linspace(-0.3, 0.3, 7):  # off the optimum: violators on both sides
+        fv = st.fv[:n] + shift * rng.standard_normal(n)
+        args = (n, st.ap, st.an, sc.gp, fv, C, two_eps)
+        gmax = warm._violators(*args)
+        assert gmax == plain["_violators"](*args)
+        assert warm._find_violator(*args, gmax) == plain["_find_violator"](*args, gmax)
+        for ci in range(n):
+            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, tol)
+            assert warm._partner(*a) == plain["_partner"](*a)
