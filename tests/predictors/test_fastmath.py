@@ -38,6 +38,21 @@ def _dispatchers() -> list[tuple[str, CPUDispatcher]]:
     ]
 
 
+def _reached(disp: CPUDispatcher) -> set[str]:
+    """Names of every compiled function ``disp`` calls, directly or through the
+    functions it calls (an inlined helper is compiled with its caller's flags)."""
+    seen: set[str] = set()
+    todo = [disp]
+    while todo:
+        func = todo.pop().py_func
+        for name in func.__code__.co_names:
+            callee = func.__globals__.get(name)
+            if isinstance(callee, CPUDispatcher) and name not in seen:
+                seen.add(name)
+                todo.append(callee)
+    return seen
+
+
 def test_no_nan_is_the_only_flag_set() -> None:
     assert frozenset({"nnan", "nsz"}) == NO_NAN
     flagged = {}
@@ -46,10 +61,13 @@ def test_no_nan_is_the_only_flag_set() -> None:
         assert flags is False or set(flags) <= NO_NAN, name
         if flags:
             flagged[name] = disp
-            assert not EXPS & set(disp.py_func.__code__.co_names), f"{name} calls an exp"
+            assert not EXPS & _reached(disp), f"{name} calls an exp"
     assert sorted(flagged) == sorted(
         f"{warm.__name__}.{n}" for n in ("_find_violator", "_partner", "_violators")
     )
+    # the walk does reach through inlined helpers: the partner pass's objectives
+    assert "_objectives" in _reached(warm._partner)
+    assert "exp_poly7" in _reached(warm.kernel)
 
 
 @pytest.mark.parametrize("features", ["ar", "time"])
