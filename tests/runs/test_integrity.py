@@ -282,6 +282,44 @@ def test_command_line_names_the_program_that_started_the_run(
     assert command_line(tmp_path / "missing") is None
 
 
+@pytest.mark.parametrize(
+    "text",
+    [
+        "{not json",
+        "[1, 2]",
+        '{"versions": [1], "sessions": [3, {"code": 5, "wall_time_s": "x"}], "argv": 7}',
+        '{"sessions": ["argv"]}',
+    ],
+)
+def test_report_helpers_describe_a_malformed_config_json_without_raising(
+    tmp_path: Path, text: str
+) -> None:
+    from sgeval.runs.report import command_line, command_markdown, provenance_lines
+
+    (tmp_path / "config.json").write_text(text)
+    assert command_line(tmp_path) is None
+    assert command_markdown(tmp_path) == "Command: not recorded in config.json."
+    lines = provenance_lines(tmp_path)
+    if text.startswith("{not") or text.startswith("["):
+        assert lines == []
+    else:  # what is recorded is reported; the entries of the wrong type are left out
+        assert lines[:3] == ["Versions: .", "", "Git commit: None."]
+        bullets = [line for line in lines if line.startswith("- ")]
+        assert bullets == (
+            ["- ?, commit unknown: did not finish (stopped or killed)"]
+            if "code" in text
+            else []
+        )
+
+
+def test_command_markdown_quotes_the_recorded_command(tmp_path: Path) -> None:
+    from sgeval.runs.report import command_markdown
+
+    argv = ["/venv/bin/sgeval", "reproduce", "table9", "--out", "a b"]
+    (tmp_path / "config.json").write_text(json.dumps({"argv": argv}))
+    assert command_markdown(tmp_path) == "Command: `sgeval reproduce table9 --out 'a b'`"
+
+
 def test_cli_code_change_refusal_names_the_flag(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

@@ -24,7 +24,7 @@ from sgeval.benchmark.stats import BOOTSTRAP_RESAMPLES, METRIC_BOUNDS
 from sgeval.runs import RunResult
 from sgeval.runs.report import (
     actions_matrix,
-    command_line,
+    command_markdown,
     markdown_table,
     moving_average,
     new_figure,
@@ -178,11 +178,10 @@ def write_bench_report(result: RunResult, *, window: int = 10) -> dict[str, Path
         else "Vibration-grid benchmark (Table 9's grid)"
     )
     weights = {m: cfg.weight_for(m) for m in cfg.methods}
-    command = command_line(out)
     lines = [
         f"# {title}",
         "",
-        f"Command: `{command}`" if command else "Command: not recorded in config.json.",
+        command_markdown(out),
         "",
         f"Mean over seeds {list(cfg.seed_list)} with a 95% interval: the Student t-interval "
         "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1) for counts, and for the rates "
@@ -362,7 +361,6 @@ def write_minigrid_report(result: RunResult) -> dict[str, Path]:
     out = result.out_dir
     cfg = result.config
     table = result.summary["minigrid"]
-    command = command_line(out)
     seconds: dict[str, float] = {}
     for r in result.results:
         seconds[r.method] = seconds.get(r.method, 0.0) + float(r.meta.get("seconds", np.nan))
@@ -373,7 +371,7 @@ def write_minigrid_report(result: RunResult) -> dict[str, Path]:
     lines = [
         "# MiniGrid benchmark: PPO with none, count, ICM, RND and SGE",
         "",
-        f"Command: `{command}`" if command else "Command: not recorded in config.json.",
+        command_markdown(out),
         "",
         f"Mean over seeds {list(cfg.seed_list)} with the 95% Student t-interval "
         "(`mean ± t(0.975, n-1) · s / √n`, `s` with ddof = 1; it can leave [0, 1] for the "

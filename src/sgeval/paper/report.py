@@ -37,7 +37,7 @@ from sgeval.paper.units import make_grid
 from sgeval.runs import RunResult
 from sgeval.runs.report import (
     actions_matrix,
-    command_line,
+    command_markdown,
     markdown_table,
     moving_average,
     new_figure,
@@ -317,7 +317,6 @@ def _header_lines(result: RunResult) -> list[str]:
     cfg = result.config
     base = cfg.base if isinstance(cfg, SweepConfig) else cfg
     assert isinstance(base, Table5Config | Table9Config)
-    command = command_line(result.out_dir)
     preset = (
         "literal (every register entry at its default)"
         if not base.readings
@@ -325,7 +324,7 @@ def _header_lines(result: RunResult) -> list[str]:
     )
     lines = [
         f"- Readings: {preset}.",
-        f"- Command: `{command}`" if command else "- Command: not recorded in config.json.",
+        f"- {command_markdown(result.out_dir)}",
         f"- **Verdict:** {_verdict(result)} The verdict on each of the paper's claims, "
         f"with its evidence, is in `{REPRODUCTION_DOC}` of the sgeval repository.",
     ]

@@ -22,6 +22,7 @@ from sgeval.runs.result import UnitResult
 __all__ = [
     "actions_matrix",
     "command_line",
+    "command_markdown",
     "markdown_table",
     "moving_average",
     "new_figure",
@@ -79,24 +80,39 @@ def actions_matrix(
     return np.asarray([by_seed[s].tables["trials"]["actions"] for s in seeds], dtype=np.float64)
 
 
+def _recorded_header(out_dir: Path) -> dict[str, Any] | None:
+    """The folder's ``config.json`` as a dict, or None when it is missing, unreadable or
+    not an object (reports then say what is not recorded; the run itself reads it with
+    the strict :func:`~sgeval.runs.store.read_config_json`)."""
+    try:
+        data = json.loads((Path(out_dir) / "config.json").read_text())
+    except (OSError, ValueError):  # ValueError: bad JSON or bad UTF-8
+        return None
+    return data if isinstance(data, dict) else None
+
+
 def provenance_lines(out_dir: Path) -> list[str]:
     """The package versions, the commit and the sessions a run folder's ``config.json``
-    records, as Markdown lines (none when the folder has no ``config.json``): one bullet
-    per session with its start, commit (``+dirty``), units run and wall time where it
-    finished, and whether it was allowed to resume under changed code."""
-    path = Path(out_dir) / "config.json"
-    if not path.exists():
+    records, as Markdown lines (none when the folder has no readable ``config.json``): one
+    bullet per session with its start, commit (``+dirty``), units run and wall time where
+    it finished, and whether it was allowed to resume under changed code.  Entries of the
+    wrong type are left out rather than raised on: a report describes what is recorded."""
+    data = _recorded_header(out_dir)
+    if data is None:
         return []
-    data = json.loads(path.read_text())
-    vers = ", ".join(f"{k} {v}" for k, v in data.get("versions", {}).items())
+    versions = data.get("versions")
+    versions = versions if isinstance(versions, dict) else {}
+    vers = ", ".join(f"{k} {v}" for k, v in versions.items())
     lines = [f"Versions: {vers}.", "", f"Git commit: {data.get('git_commit')}."]
-    sessions = data.get("sessions") or []
+    sessions = data.get("sessions")
+    sessions = [s for s in sessions if isinstance(s, dict)] if isinstance(sessions, list) else []
     if sessions:
         lines += ["", "Sessions:", ""]
     for s in sessions:
-        code = s.get("code") or {}
+        code = s.get("code")
+        code = code if isinstance(code, dict) else {}
         commit = str(code.get("commit") or "unknown")[:7] + ("+dirty" if code.get("dirty") else "")
-        if "wall_time_s" in s:
+        if isinstance(s.get("wall_time_s"), int | float):
             end = f"{s.get('n_run', '?')} unit(s) run in {float(s['wall_time_s']):,.1f} s"
         else:
             end = "did not finish (stopped or killed)"
@@ -116,13 +132,13 @@ def command_line(out_dir: Path) -> str | None:
     The program is written as ``sgeval`` when it was the command-line interface (the
     ``sgeval`` script or ``python -m sgeval.cli``), as ``python SCRIPT`` when it was a
     Python script (``benchmarks/bench_table9.py``), and as recorded otherwise."""
-    try:
-        data = json.loads((Path(out_dir) / "config.json").read_text())
-    except (OSError, ValueError):
+    data = _recorded_header(out_dir)
+    if data is None:
         return None
-    argv = data.get("argv") if isinstance(data, dict) else None
-    if argv is None and isinstance(data, dict) and data.get("sessions"):
-        argv = data["sessions"][0].get("argv")
+    argv = data.get("argv")
+    if argv is None and isinstance(data.get("sessions"), list) and data["sessions"]:
+        first = data["sessions"][0]
+        argv = first.get("argv") if isinstance(first, dict) else None
     if not isinstance(argv, list) or not argv:
         return None
     program = str(argv[0]).replace("\\", "/")
@@ -133,3 +149,14 @@ def command_line(out_dir: Path) -> str | None:
     else:
         head = [shlex.quote(program)]
     return " ".join([*head, *(shlex.quote(str(a)) for a in argv[1:])])
+
+
+def command_markdown(out_dir: Path) -> str:
+    """``Command: `...` `` for a report, or ``Command: not recorded in config.json.``
+
+    Example:
+        >>> command_markdown(Path("no-such-folder"))
+        'Command: not recorded in config.json.'
+    """
+    command = command_line(out_dir)
+    return f"Command: `{command}`" if command else "Command: not recorded in config.json."
