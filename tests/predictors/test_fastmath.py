@@ -62,9 +62,7 @@ def test_no_nan_is_the_only_flag_set() -> None:
         if flags:
             flagged[name] = disp
             assert not EXPS & _reached(disp), f"{name} calls an exp"
-    assert sorted(flagged) == sorted(
-        f"{warm.__name__}.{n}" for n in ("_find_violator", "_partner", "_violators")
-    )
+    assert sorted(flagged) == sorted(f"{warm.__name__}.{n}" for n in ("_partner", "_violator"))
     # the walk does reach through inlined helpers: the partner pass's objectives
     assert "_objectives" in _reached(warm._partner)
     assert "exp_poly7" in _reached(warm.kernel)
@@ -72,10 +70,9 @@ def test_no_nan_is_the_only_flag_set() -> None:
 
 @pytest.mark.parametrize("features", ["ar", "time"])
 def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
-    # the same three passes compiled without flags choose the same working sets
+    # the same two passes compiled without flags choose the same working sets
     plain = {
-        n: njit(error_model="numpy")(getattr(warm, n).py_func)
-        for n in ("_violators", "_find_violator", "_partner")
+        n: njit(error_model="numpy")(getattr(warm, n).py_func) for n in ("_violator", "_partner")
     }
     rng = np.random.default_rng(7)
     p = SVRPredictor(engine="fast", features=features, gamma="scale")
@@ -85,15 +82,17 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     st, sc = p._st, p._sc
     n = int(st.ints[I_NP])
     C, two_eps, tol = p._pr.C, 2.0 * p._pr.epsilon, p._pr.tol
+    bits = warm._position_bits(2 * n)
     for c in range(n):
         sc.gp[c] = p._pr.epsilon - st.Py[c]
         warm._recip_row(st, c, n)
     for shift in np.linspace(-0.3, 0.3, 7):  # off the optimum: violators on both sides
         fv = st.fv[:n] + shift * rng.standard_normal(n)
-        args = (n, st.ap, st.an, sc.gp, fv, C, two_eps)
-        gmax = warm._violators(*args)
-        assert gmax == plain["_violators"](*args)
-        assert warm._find_violator(*args, gmax) == plain["_find_violator"](*args, gmax)
+        args = (n, st.ap, st.an, sc.gp, fv, C, two_eps, bits)
+        i = warm._violator(*args)
+        assert i == plain["_violator"](*args)
+        g = sc.gp[i % n] + fv[i % n]
+        gmax = -g if i < n else two_eps - g
         for ci in range(n):
-            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, tol)
+            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, tol, bits)
             assert warm._partner(*a) == plain["_partner"](*a)

@@ -6,6 +6,8 @@
   ``maxnum``/``minnum``; numba's ternaries and ``max``/``min`` compile to branches it does
   not recognise.  None of them rounds differently from the branchy form (``vmax``/``vmin``
   return one of their arguments, up to the sign of a zero among equal values).
+* :func:`ordered_bits`: an int64 in the order of a float64, so that an integer key
+  can carry a value and a position through one vector reduction.
 * :func:`dot_fma`: a dot product as OpenBLAS's ``ddot`` forms short vectors;
   :func:`dot_plain`: the textbook one (KRR, RLS).
 * :func:`exp_fast` (degree 13, within 2 ulp of the C library) and :func:`exp_poly7`
@@ -44,6 +46,7 @@ __all__ = [
     "np_mean",
     "np_sum",
     "np_var",
+    "ordered_bits",
     "select",
     "vmax",
     "vmin",
@@ -172,6 +175,18 @@ def vmin(a: float, b: float) -> float:
 def select(cond: bool, a: float, b: float) -> float:
     """``a if cond else b`` as one ``select`` instruction."""
     return _select_intrinsic(cond, a, b)  # type: ignore[call-arg]
+
+
+_MAGNITUDE = 0x7FFFFFFFFFFFFFFF
+
+
+@njit(cache=True, inline="always")
+def ordered_bits(x: float) -> int:
+    """An int64 whose signed order is the order of the float64 ``x`` (``x`` not NaN;
+    ``-0.0`` comes before ``0.0``): the bits of ``x``, with the magnitude bits flipped
+    when ``x`` is negative.  Clearing its low bits keeps the order (weakly)."""
+    k = float_to_bits(x)
+    return k ^ ((k >> 63) & _MAGNITUDE)
 
 
 # --------------------------------------------------------------------------- exp and dot

@@ -6,10 +6,9 @@ forecast's multipliers, in double precision, and written so that LLVM vectorises
 pass over the pairs:
 
 * working-set selection (WSS 2) is branch-free: each pass computes a candidate
-  value for every variable with ``select`` instructions and reduces them with
-  ``llvm.maxnum``/``llvm.minnum`` (which the loop vectoriser turns into vector
-  reductions; ``fastmath`` alone does not), then a short scalar scan finds the
-  index of the extreme value;
+  value for every variable with ``select`` instructions and reduces int64 keys that
+  carry the value's order and the variable's position (:func:`.numerics.ordered_bits`),
+  so one vector reduction gives the extreme and where it is;
 * the kernel uses a degree-7 polynomial ``exp`` (relative error below 7.5e-9,
   :func:`.numerics.exp_poly7`); when gamma changes every kernel entry is recomputed (the
   lower triangle, mirrored; ``n`` exps with time features, whose kernel is
@@ -17,7 +16,16 @@ pass over the pairs:
 * no shrinking: for ``l <= 100`` pairs a full vector pass is cheaper than the
   bookkeeping of an active set.
 
-The two-variable step and the intercept rule are libsvm's (:mod:`.smo`).  The three
+A key is the value's ordered bits with the low ``b`` bits replaced by the position
+(``b`` bits hold the ``2l`` positions: 8 for 100 pairs), so among values equal in all
+but their last ``b`` bits the first variable in libsvm's scan order wins; the variable
+chosen is then within ``2^b`` ulps (a relative ``2^(b-52)``) of the extreme, where
+libsvm takes the first of exactly equal values.  Near convergence the free support
+vectors' gradients agree to a few ulps, so such near-ties do occur and the solver's path
+can differ in its last bits from a scan's; the engine's contract is its agreement with
+scikit-learn (``tests/predictors``), not a path.
+
+The two-variable step and the intercept rule are libsvm's (:mod:`.smo`).  The two
 working-set passes are compiled with :data:`.numerics.NO_NAN` (``nnan``, ``nsz``), which
 changes none of their results: their operands are never NaN (finite inputs; kernel
 values in ``[0, 1]``; reciprocal curvatures at most ``1 / 2.2e-16``, since an RBF
@@ -33,7 +41,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import NO_NAN, dot_fma, exp_poly7, select, vmax, vmin
+from sgeval.predictors._numba.numerics import (
+    NO_NAN,
+    dot_fma,
+    exp_poly7,
+    ordered_bits,
+    select,
+    vmax,
+)
 from sgeval.predictors._numba.smo import TAU, clip_step, rho_add, rho_final, rho_start, status
 from sgeval.predictors._numba.window import (
     F_KGAMMA,
@@ -165,36 +180,47 @@ def _recip_row(st: State, ci: int, n: int) -> None:
     st.rvalid[ci] = 1
 
 
+_KEY_MIN = -0x8000000000000000  # below every key
+_KEY_MAX = 0x7FFFFFFFFFFFFFFF  # above every key
+
+
+@njit(cache=True, inline="always")
+def _position_bits(m: int) -> int:
+    """Bits that hold the positions ``0 .. m - 1`` (at least 1)."""
+    b = 1
+    while (1 << b) < m:
+        b += 1
+    return b
+
+
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
-def _violators(n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float) -> float:
-    """Maximum of ``-y G`` over the variables in ``I_up`` (a vector reduction of loads
-    only, so the vectoriser needs no aliasing checks)."""
-    m = -np.inf
+def _violator(
+    n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, bits: int
+) -> int:
+    """WSS 2's first variable (``c``: alpha_c, ``n + c``: alpha*_c): the maximum of
+    ``-y G`` over ``I_up``, the first of equal keys (module docstring); -1 when ``I_up``
+    is empty.  One vector reduction of int64 keys (loads only, so the vectoriser needs
+    no aliasing checks); positions count down, so the largest key is the first."""
+    low = (1 << bits) - 1
+    top = ~low
+    kmax = _KEY_MIN
     for c in range(n):
         g = gp[c] + fv[c]  # G of alpha_c (y = +1); alpha*_c has G = 2 epsilon - g
-        m = vmax(m, vmax(select(ap[c] < C, -g, -np.inf), select(an[c] > 0.0, two_eps - g, -np.inf)))
-    return m
-
-
-@njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
-def _find_violator(
-    n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, v: float
-) -> int:
-    """The first variable (``c``: alpha_c, ``n + c``: alpha*_c) in ``I_up`` whose
-    ``-y G`` is ``v``, by the arithmetic of :func:`_violators`."""
-    for c in range(n):
-        g = gp[c] + fv[c]
-        if ap[c] < C and -g == v:
-            return c
-        if an[c] > 0.0 and two_eps - g == v:
-            return c + n
-    return -1
+        v1 = select(ap[c] < C, -g, -np.inf)
+        v2 = select(an[c] > 0.0, two_eps - g, -np.inf)
+        k1 = (ordered_bits(v1) & top) | (low - 2 * c)
+        k2 = (ordered_bits(v2) & top) | (low - 2 * c - 1)
+        kmax = max(kmax, max(k1, k2))
+    if (kmax & top) == (ordered_bits(-np.inf) & top):
+        return -1
+    pos = low - (kmax & low)
+    return (pos >> 1) + n * (pos & 1)
 
 
 @njit(cache=True, error_model="numpy")
 def _step(n: int, fv: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> None:
-    """``f += K_i dbi + K_j dbj`` (a separate pass: fused with the reduction of
-    :func:`_violators`, LLVM's cost model refuses to vectorise the loop)."""
+    """``f += K_i dbi + K_j dbj`` (a separate pass: fused with the next selection, the
+    loop vectorises but ran at 0.80-0.95x of the two passes, docs/performance.md)."""
     for c in range(n):
         fv[c] += K[ci, c] * dbi + K[cj, c] * dbj
 
@@ -230,29 +256,29 @@ def _partner(
     C: float,
     two_eps: float,
     tol: float,
+    bits: int,
 ) -> int:
     """WSS 2's second variable (``c``: alpha_c, ``n + c``: alpha*_c), given the first
-    one's pair ``ci`` and ``-y G`` value ``gmax``; -1 when the maximal violating pair is
-    below ``tol`` (converged).
+    one's pair ``ci`` and ``-y G`` value ``gmax``: the smallest objective decrease, the
+    first of equal keys (module docstring); -1 when the maximal violating pair is below
+    ``tol`` (converged) or no variable decreases the objective.
 
-    A vector reduction (loads only: a store would keep LLVM from vectorising) finds the
-    maximum of ``y G`` over ``I_low`` and the smallest objective decrease; a scan with
-    the same arithmetic then finds the first variable that attains it."""
+    One vector reduction (loads only) of the maximum of ``y G`` over ``I_low`` and of the
+    int64 keys of the objective decreases."""
+    low = (1 << bits) - 1
+    top = ~low
     m2 = -np.inf
-    omin = np.inf
+    kmin = _KEY_MAX
     for c in range(n):
         o1, o2, y1, y2 = _objectives(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
         m2 = vmax(m2, vmax(y1, y2))
-        omin = vmin(omin, vmin(o1, o2))
-    if gmax + m2 < tol or omin == np.inf:
+        k1 = (ordered_bits(o1) & top) | (2 * c)
+        k2 = (ordered_bits(o2) & top) | (2 * c + 1)
+        kmin = min(kmin, min(k1, k2))
+    if gmax + m2 < tol or (kmin & top) == (ordered_bits(np.inf) & top):
         return -1
-    for c in range(n):
-        o1, o2, _, _ = _objectives(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
-        if o1 == omin:
-            return c
-        if o2 == omin:
-            return c + n
-    return -1  # cannot happen (the scan repeats the reduction's arithmetic); a guard
+    pos = kmin & low
+    return (pos >> 1) + n * (pos & 1)
 
 
 @njit(cache=True, error_model="numpy")
@@ -285,17 +311,16 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     two_eps = 2.0 * epsilon
     for c in range(n):
         gp[c] = epsilon - st.Py[c]
-    gmax = _violators(n, ap, an, gp, fv, C, two_eps)
+    bits = _position_bits(2 * n)
+    i = _violator(n, ap, an, gp, fv, C, two_eps, bits)
     it = 0
-    while gmax > -np.inf and (max_iter == -1 or it < max_iter):
-        i = _find_violator(n, ap, an, gp, fv, C, two_eps, gmax)
-        if i == -1:  # cannot happen (the scan repeats the reduction's arithmetic); a guard
-            break
+    while i != -1 and (max_iter == -1 or it < max_iter):
         ci = i if i < n else i - n
+        gmax = -(gp[ci] + fv[ci]) if i < n else two_eps - (gp[ci] + fv[ci])
         qdi = qdiag[ci]
         if st.rvalid[ci] == 0:
             _recip_row(st, ci, n)
-        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, tol)
+        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, tol, bits)
         if j == -1:
             break
         cj = j if j < n else j - n
@@ -321,7 +346,7 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
         dbi = (ai - old_ai) if i < n else (old_ai - ai)
         dbj = (aj - old_aj) if j < n else (old_aj - aj)
         _step(n, fv, K, ci, cj, dbi, dbj)
-        gmax = _violators(n, ap, an, gp, fv, C, two_eps)
+        i = _violator(n, ap, an, gp, fv, C, two_eps, bits)
     _snap(n, ap, an, fv, K, C)
     for c in range(n):
         beta[c] = ap[c] - an[c]
