@@ -306,9 +306,7 @@ def test_report_helpers_describe_a_malformed_config_json_without_raising(
         assert lines[:3] == ["Versions: .", "", "Git commit: None."]
         bullets = [line for line in lines if line.startswith("- ")]
         assert bullets == (
-            ["- ?, commit unknown: did not finish (stopped or killed)"]
-            if "code" in text
-            else []
+            ["- ?, commit unknown: did not finish (stopped or killed)"] if "code" in text else []
         )
 
 
