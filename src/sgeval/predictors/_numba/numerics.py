@@ -1,11 +1,11 @@
 """Exact arithmetic for the compiled engines: numba intrinsics, ``exp``, dot products, sums.
 
-* :func:`fma`, :func:`select`, :func:`vmax`, :func:`vmin`: one LLVM instruction each
-  (``llvm.fma``, ``select``, ``llvm.maxnum``/``llvm.minnum``).  LLVM's loop vectoriser
-  turns a reduction into vector code only when it is built from ``select`` and
-  ``maxnum``/``minnum``; numba's ternaries and ``max``/``min`` compile to branches it does
-  not recognise.  None of them rounds differently from the branchy form (``vmax``/``vmin``
-  return one of their arguments, up to the sign of a zero among equal values).
+* :func:`fma`, :func:`select`, :func:`vmax`: one LLVM instruction each (``llvm.fma``,
+  ``select``, ``llvm.maxnum``).  LLVM's loop vectoriser turns a float reduction into
+  vector code only when it is built from ``select`` and ``maxnum``; numba's float
+  ternaries and ``max`` compile to branches it does not recognise (its integer ``max``
+  and ``min`` do vectorise).  None of them rounds differently from the branchy form
+  (``vmax`` returns one of its arguments, up to the sign of a zero among equal values).
 * :func:`ordered_bits`: an int64 in the order of a float64, so that an integer key
   can carry a value and a position through one vector reduction.
 * :func:`dot_fma`: a dot product as OpenBLAS's ``ddot`` forms short vectors;
@@ -49,7 +49,6 @@ __all__ = [
     "ordered_bits",
     "select",
     "vmax",
-    "vmin",
 ]
 
 # --------------------------------------------------------------------------- intrinsics
@@ -140,7 +139,6 @@ def _binary_f64(name: str) -> Any:
 
 
 _maxnum_intrinsic = _binary_f64("llvm.maxnum.f64")
-_minnum_intrinsic = _binary_f64("llvm.minnum.f64")
 
 
 @intrinsic
@@ -163,12 +161,6 @@ def _select_intrinsic(typingctx: Any, cond: Any, a: Any, b: Any) -> Any:
 def vmax(a: float, b: float) -> float:
     """The larger of ``a`` and ``b`` (``llvm.maxnum``)."""
     return _maxnum_intrinsic(a, b)
-
-
-@njit(cache=True, inline="always")
-def vmin(a: float, b: float) -> float:
-    """The smaller of ``a`` and ``b`` (``llvm.minnum``)."""
-    return _minnum_intrinsic(a, b)
 
 
 @njit(cache=True, inline="always")
@@ -218,8 +210,8 @@ def dot_plain(a: Any, b: Any, n: int) -> float:
 
 NO_NAN = frozenset({"nnan", "nsz"})
 """``fastmath`` flags that change no result of a function whose operands are never NaN
-and that never observes the sign of a zero: without NaNs ``llvm.maxnum``/``minnum``
-lower to one ``vmaxpd``/``vminpd`` instead of a compare and blend per lane, and ``nsz``
+and that never observes the sign of a zero: without NaNs ``llvm.maxnum``
+lowers to one ``vmaxpd`` instead of a compare and blend per lane, and ``nsz``
 lets LLVM choose either zero among equal ones.  No ``reassoc``, ``contract`` or ``ninf``
 (the reductions use infinite sentinels)."""
 

@@ -193,6 +193,13 @@ def _position_bits(m: int) -> int:
     return b
 
 
+@njit(cache=True, inline="always")
+def _variable(pos: int, n: int) -> int:
+    """The variable at scan position ``pos`` (``2c``: alpha_c, ``2c + 1``: alpha*_c), as
+    ``c`` or ``n + c``."""
+    return (pos >> 1) + n * (pos & 1)
+
+
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _violator(
     n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, bits: int
@@ -213,8 +220,7 @@ def _violator(
         kmax = max(kmax, max(k1, k2))
     if (kmax & top) == (ordered_bits(-np.inf) & top):
         return -1
-    pos = low - (kmax & low)
-    return (pos >> 1) + n * (pos & 1)
+    return _variable(low - (kmax & low), n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -277,8 +283,7 @@ def _partner(
         kmin = min(kmin, min(k1, k2))
     if gmax + m2 < tol or (kmin & top) == (ordered_bits(np.inf) & top):
         return -1
-    pos = kmin & low
-    return (pos >> 1) + n * (pos & 1)
+    return _variable(kmin & low, n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -316,7 +321,8 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     it = 0
     while i != -1 and (max_iter == -1 or it < max_iter):
         ci = i if i < n else i - n
-        gmax = -(gp[ci] + fv[ci]) if i < n else two_eps - (gp[ci] + fv[ci])
+        g = gp[ci] + fv[ci]  # as _violator forms it; f does not change until the step
+        gmax = -g if i < n else two_eps - g  # -y G of the chosen variable
         qdi = qdiag[ci]
         if st.rvalid[ci] == 0:
             _recip_row(st, ci, n)
@@ -325,8 +331,7 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
             break
         cj = j if j < n else j - n
         it += 1
-        gi = gp[ci] + fv[ci]
-        gi = gi if i < n else two_eps - gi
+        gi = g if i < n else two_eps - g
         gj = gp[cj] + fv[cj]
         gj = gj if j < n else two_eps - gj
         old_ai = ap[ci] if i < n else an[ci]
