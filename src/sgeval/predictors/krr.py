@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from sgeval._validation import MAX_INPUT, check_positive
 from sgeval.errors import ConfigError
 from sgeval.predictors._compiled import CompiledLoop, JitFunctions
+from sgeval.predictors._numba.borrow import borrowed
 from sgeval.predictors._numba.numerics import dot_plain
 from sgeval.predictors._numba.window import (
     I_NP,
@@ -128,7 +129,7 @@ class KRRParams(NamedTuple):
     alpha: float
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _push(psi: float, st: KRRState, pr: KRRParams) -> None:
     ints, PX, Py, L, z = st.ints, st.PX, st.Py, st.L, st.z
     if completes_pair(ints, pr.time_features, pr.window):
@@ -151,7 +152,7 @@ def _push(psi: float, st: KRRState, pr: KRRParams) -> None:
     append_history(st.hist, ints, psi)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _forecast(st: KRRState, pr: KRRParams) -> float:
     npairs = st.ints[I_NP]
     if npairs < pr.min_samples:
@@ -166,6 +167,7 @@ def _forecast(st: KRRState, pr: KRRParams) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _run(psis: Any, out: Any, st: KRRState, pr: KRRParams) -> None:
+    st = borrowed(st)  # no reference counting in the loop (._numba.borrow)
     for j in range(psis.shape[0]):
         out[j] = _forecast(st, pr)
         _push(psis[j], st, pr)

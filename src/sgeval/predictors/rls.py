@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from sgeval._validation import check_int, check_interval, check_positive
 from sgeval.errors import ConfigError, describe
 from sgeval.predictors._compiled import CompiledLoop, JitFunctions
+from sgeval.predictors._numba.borrow import borrowed
 from sgeval.predictors._numba.numerics import dot_plain
 from sgeval.predictors._numba.window import I_HLEN, I_N, I_NP, append_history, fallback_mean
 from sgeval.predictors.base import BasePredictor
@@ -62,7 +63,7 @@ class RLSParams(NamedTuple):
     bias: bool
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _push(psi: float, st: RLSState, pr: RLSParams) -> None:
     ints, w, P, phi, Pphi = st.ints, st.w, st.P, st.phi, st.Pphi
     forgetting = pr.forgetting
@@ -87,7 +88,7 @@ def _push(psi: float, st: RLSState, pr: RLSParams) -> None:
     append_history(st.hist, ints, psi)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _forecast(st: RLSState, pr: RLSParams) -> float:
     if st.ints[I_NP] == 0:
         return fallback_mean(st.hist, st.ints)
@@ -97,6 +98,7 @@ def _forecast(st: RLSState, pr: RLSParams) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _run(psis: Any, out: Any, st: RLSState, pr: RLSParams) -> None:
+    st = borrowed(st)  # no reference counting in the loop (._numba.borrow)
     for j in range(psis.shape[0]):
         out[j] = _forecast(st, pr)
         _push(psis[j], st, pr)

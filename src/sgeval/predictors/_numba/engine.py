@@ -4,7 +4,9 @@
 mean while there are fewer than ``min_samples`` pairs, else a fit on the pairs
 (:func:`.libsvm.fit` for the exact engine, :func:`.warm.fit` for the fast one) evaluated
 at the query point.  :func:`run` is ``out[j] = forecast(); push(psis[j])`` for a whole
-sequence in one compiled call (and without the GIL).
+sequence in one compiled call (and without the GIL).  Both work on borrowed views of
+the state (:func:`.borrow.borrowed`), so the compiled code does no reference counting;
+the arithmetic is the same.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from typing import Any
 from numba import njit
 
 from sgeval.predictors._numba import libsvm, warm
+from sgeval.predictors._numba.borrow import borrowed
 from sgeval.predictors._numba.window import (
     F_FORECAST,
     I_CACHED,
@@ -36,6 +39,12 @@ def forecast(st: State, sc: Scratch, pr: Params) -> float:
 
     ``pr.gamma <= 0`` selects scikit-learn's ``"scale"`` rule.
     """
+    return _forecast(borrowed(st), borrowed(sc), pr)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _forecast(st: State, sc: Scratch, pr: Params) -> float:
+    """:func:`forecast` on views that are already borrowed."""
     if st.ints[I_CACHED] == 1:
         return st.fl[F_FORECAST]
     n = st.ints[I_NP]
@@ -55,6 +64,8 @@ def forecast(st: State, sc: Scratch, pr: Params) -> float:
 @njit(cache=True, error_model="numpy", nogil=True)
 def run(psis: Any, out: Any, st: State, sc: Scratch, pr: Params) -> None:
     """``out[j] = forecast(); push(psis[j])`` for every input, in one compiled loop."""
+    st = borrowed(st)
+    sc = borrowed(sc)
     for j in range(psis.shape[0]):
-        out[j] = forecast(st, sc, pr)
+        out[j] = _forecast(st, sc, pr)
         push(st, pr, psis[j])

@@ -102,7 +102,7 @@ def exp_row_f32(row_d: Any, row_k: Any, m: int, gamma: float) -> None:
             row_k[t] = np.float64(np.float32(math.exp(x)))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def kernel(st: State, n: int, gamma: float, time_features: bool, e: Any) -> None:
     """Kernel rows for the exact engine: ``float32(exp(-gamma D))`` (libsvm's Qfloat),
     stored as float64, and the diagonal in double.  Only rows not valid for
@@ -139,7 +139,7 @@ def kernel(st: State, n: int, gamma: float, time_features: bool, e: Any) -> None
         kvalid[s] = 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def predict(st: State, sc: Scratch, q: Any, npairs: int, gamma: float, rho: float) -> float:
     """libsvm's decision value at ``q``: sum over support vectors (training order) of
     ``sc.coef`` times the kernel, minus rho."""
@@ -338,7 +338,7 @@ def _gbar_event(
             Gbar[k] -= float(y[k]) * (sc * K[ii, idx[k]])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve(state: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     """Cold-start epsilon-SVR SMO, operation for operation as libsvm in scikit-learn 1.9.
 
@@ -527,7 +527,7 @@ def _rho(active_size: int, y: Any, G: Any, st: Any) -> float:
     return rho_final(acc)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def fit(st: State, sc: Scratch, pr: Params, n: int, gamma: float) -> float:
     """Kernel for ``gamma`` and a cold solve on the ``n`` pairs; returns rho (the
     coefficients in ``sc.coef``)."""

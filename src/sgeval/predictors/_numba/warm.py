@@ -87,7 +87,7 @@ def _axpy_rows(K: Any, beta: Any, fv: Any, lo: int, n: int) -> None:
                 fv[t] += row[t] * b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) -> None:
     """Bring the kernel rows and ``f = K beta`` (``beta = sc.beta``) up to date.
 
@@ -171,7 +171,7 @@ def _recip(quad: float) -> float:
     return 1.0 / select(quad > 0.0, quad, TAU)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _recip_row(st: State, ci: int, n: int) -> None:
     """Row ``ci`` of ``R`` (vectorised divisions, once per row and kernel)."""
     qdi = st.qdiag[ci]
@@ -286,7 +286,7 @@ def _partner(
     return _variable(kmin & low, n)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     """WSS-2 SMO on the epsilon-SVR dual, started from ``st.ap``/``st.an``.
 
@@ -402,7 +402,7 @@ def _rho(n: int, ap: Any, an: Any, Py: Any, fv: Any, C: float, epsilon: float) -
 # --------------------------------------------------------------------------- protocol
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) -> float:
     """Decision value ``sum_c beta_c K(x_c, q) - rho``."""
     PX = st.PX
@@ -424,7 +424,7 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
     return total - rho
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def fit(st: State, sc: Scratch, pr: Params, n: int, gamma: float) -> float:
     """Kernel for ``gamma`` and a warm solve from ``st.ap``/``st.an``; returns rho (the
     coefficients in ``sc.beta``)."""

@@ -265,7 +265,7 @@ def store_pair(
     Py[s] = psi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def push(st: State, pr: Params, psi: float) -> None:
     """Append one input; store the training pair it completes and its distance row.
 
