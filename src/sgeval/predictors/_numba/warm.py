@@ -410,10 +410,14 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
     diff = sc.v1[: PX.shape[1]]
     total = 0.0
     if PX.shape[1] == 1:
+        # the exps in one vectorised pass, then the sum in order (as one loop would)
+        e = sc.v1
         q0 = q[0]
         for c in range(n):
             dx = q0 - PX[c, 0]
-            total += beta[c] * exp_poly7(-gamma * (dx * dx))
+            e[c] = exp_poly7(-gamma * (dx * dx))
+        for c in range(n):
+            total += beta[c] * e[c]
         return total - rho
     for c in range(n):
         a = beta[c]

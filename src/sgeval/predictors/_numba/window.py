@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, np_mean, np_var
+from sgeval.predictors._numba.numerics import dot_fma, fma, np_mean, np_var
 
 __all__ = [
     "F_FORECAST",
@@ -315,11 +315,18 @@ def push(st: State, pr: Params, psi: float) -> None:
         store_pair(PX, Py, s, hist, ints, psi, pr.time_features, pr.window)
         xs = PX[s]
         xsq[s] = dot_fma(xs, xs)
-        for t in range(s + 1):
-            # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric)
-            val = (xsq[s] + xsq[t]) - 2.0 * dot_fma(xs, PX[t])
-            D[s, t] = val
-            D[t, s] = val
+        # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric)
+        drow = D[s]
+        if PX.shape[1] == 1:
+            # dot_fma of one element, written out so that the row loop vectorises
+            x0 = xs[0]
+            for t in range(s + 1):
+                drow[t] = (xsq[s] + xsq[t]) - 2.0 * fma(x0, PX[t, 0], 0.0)
+        else:
+            for t in range(s + 1):
+                drow[t] = (xsq[s] + xsq[t]) - 2.0 * dot_fma(xs, PX[t])
+        for t in range(s):
+            D[t, s] = drow[t]
         st.kvalid[s] = 0
     append_history(hist, ints, psi)
     ints[I_CACHED] = 0
@@ -385,10 +392,18 @@ def is_toeplitz(PX: Any, n: int, time_features: bool) -> bool:
 
 @njit(cache=True, error_model="numpy")
 def fill_toeplitz(K: Any, e: Any, n: int) -> None:
-    """``K[s, t] = e[|s - t|]`` for ``s, t < n``."""
-    for s in range(n):
+    """``K[s, t] = e[|s - t|]`` for ``s, t < n``: row 0 is ``e``, and each further row is
+    the one above shifted right by one (``K[s, t] = K[s - 1, t - 1]``) with ``e[s]`` in
+    front: contiguous copies, which vectorise (the reversed reads of ``e[s - t]`` did
+    not, and took about 3x as long)."""
+    if n == 0:
+        return
+    row = K[0]
+    for t in range(n):
+        row[t] = e[t]
+    for s in range(1, n):
+        prev = K[s - 1]
         row = K[s]
-        for t in range(s):
-            row[t] = e[s - t]
-        for t in range(s, n):
-            row[t] = e[t - s]
+        row[0] = e[s]
+        for t in range(1, n):
+            row[t] = prev[t - 1]
