@@ -5,8 +5,9 @@ tuple, and each array passed to a function that is not inlined, costs an atomic
 increment and decrement of the array's ``MemInfo`` (``NRT_incref`` and
 ``NRT_decref``).  The engines pass their state tuples (:class:`.window.State` has 15
 arrays) to a few functions per input and their arrays to a few helpers per solver
-iteration, so on this workload those atomics took about a quarter of a forecast's
-time (docs/performance.md, "Reference counting").
+iteration; in the compiled loop of one benchmark configuration, borrowing the two
+tuples alone cut the time per input by a third (docs/performance.md, "Reference counting
+and whole-tuple calls").
 
 :func:`borrowed` returns the same tuple of arrays with each ``MemInfo`` (and the
 parent object) set to null.  The views share the data, shape and strides of the
