@@ -407,7 +407,6 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
     """Decision value ``sum_c beta_c K(x_c, q) - rho``."""
     PX = st.PX
     beta = sc.beta
-    diff = sc.v1[: PX.shape[1]]
     total = 0.0
     if PX.shape[1] == 1:
         # the exps in one vectorised pass, then the sum in order (as one loop would)
@@ -419,6 +418,7 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
         for c in range(n):
             total += beta[c] * e[c]
         return total - rho
+    diff = sc.v1[: PX.shape[1]]
     for c in range(n):
         a = beta[c]
         if a != 0.0:

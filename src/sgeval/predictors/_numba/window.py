@@ -315,16 +315,18 @@ def push(st: State, pr: Params, psi: float) -> None:
         store_pair(PX, Py, s, hist, ints, psi, pr.time_features, pr.window)
         xs = PX[s]
         xsq[s] = dot_fma(xs, xs)
-        # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric)
+        # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric); the
+        # dot products are dot_fma's, accumulated feature by feature over the whole row
+        # (the same operations in the same order) so that the row loops vectorise
         drow = D[s]
-        if PX.shape[1] == 1:
-            # dot_fma of one element, written out so that the row loop vectorises
-            x0 = xs[0]
+        for t in range(s + 1):
+            drow[t] = 0.0
+        for j in range(PX.shape[1]):
+            xj = xs[j]
             for t in range(s + 1):
-                drow[t] = (xsq[s] + xsq[t]) - 2.0 * fma(x0, PX[t, 0], 0.0)
-        else:
-            for t in range(s + 1):
-                drow[t] = (xsq[s] + xsq[t]) - 2.0 * dot_fma(xs, PX[t])
+                drow[t] = fma(xj, PX[t, j], drow[t])
+        for t in range(s + 1):
+            drow[t] = (xsq[s] + xsq[t]) - 2.0 * drow[t]
         for t in range(s):
             D[t, s] = drow[t]
         st.kvalid[s] = 0
