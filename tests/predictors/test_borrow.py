@@ -9,6 +9,7 @@ the agreement tests (the exact engine against scikit-learn, bit for bit).
 
 from __future__ import annotations
 
+import sys
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -63,8 +64,25 @@ def test_a_view_has_the_original_geometry() -> None:
     a = np.zeros((3, 7))
     b = np.zeros(9)
     assert _geometry(_Pair(a, b)) == (3, 7, a.strides[0], 9)
-    # the same compiled specialisation serves original and view: one signature each
     assert len(_geometry.signatures) == 1
+
+
+@njit(cache=False)
+def _total(tup: Any) -> float:
+    return tup.a.sum() + tup.b.sum()
+
+
+@njit(cache=False)
+def _total_of_view(tup: Any) -> float:
+    return _total(borrowed(tup))
+
+
+def test_a_view_has_the_original_numba_type() -> None:
+    pair = _Pair(np.arange(6.0).reshape(2, 3), np.ones(4))
+    assert _total_of_view(pair) == _total(pair) == 19.0
+    # called with the original from Python and with the view from compiled code, the
+    # function was compiled once: the two have the same numba type
+    assert len(_total.signatures) == 1
 
 
 def test_members_that_are_not_arrays_pass_through() -> None:
@@ -78,8 +96,6 @@ def test_views_of_views() -> None:
 
 
 def test_original_arrays_keep_their_reference_counts() -> None:
-    import sys
-
     a = np.zeros((2, 3))
     b = np.zeros(3)
     before = (sys.getrefcount(a), sys.getrefcount(b))
