@@ -19,7 +19,6 @@ from sgeval.predictors._numba.numerics import ordered_bits
 MAG = np.int64(0x7FFFFFFFFFFFFFFF)
 C = 1.0
 TWO_EPS = 0.2
-TOL = 1e-3
 
 
 def _ordered(x: np.ndarray) -> np.ndarray:
@@ -27,9 +26,8 @@ def _ordered(x: np.ndarray) -> np.ndarray:
     return np.asarray(k ^ ((k >> 63) & MAG), dtype=np.int64)
 
 
-def _first_in_bucket(values: np.ndarray, bits: int, largest: bool) -> int:
+def _first_in_bucket(values: np.ndarray, bits: int, largest: bool, sentinel: float) -> int:
     """Scan position of the first value in the extreme bucket; -1 if all are sentinels."""
-    sentinel = -np.inf if largest else np.inf
     if np.all(values == sentinel):
         return -1
     top = _ordered(values) & ~np.int64((1 << bits) - 1)
@@ -57,16 +55,22 @@ def _violator_values(ap: np.ndarray, an: np.ndarray, g: np.ndarray) -> np.ndarra
     return v
 
 
-def _partner_values(
+def _low_max(ap: np.ndarray, an: np.ndarray, g: np.ndarray) -> float:
+    """The maximum of ``y G`` over ``I_low`` (the stopping rule's second term)."""
+    y = np.concatenate([np.where(ap > 0.0, g, -np.inf), np.where(an < C, -(TWO_EPS - g), -np.inf)])
+    return float(y.max())
+
+
+def _partner_gains(
     ap: np.ndarray, an: np.ndarray, g: np.ndarray, inv: np.ndarray, gmax: float
-) -> tuple[np.ndarray, float]:
+) -> np.ndarray:
+    """Objective decreases in scan order; -1 where a variable would not decrease it."""
     gd1 = gmax + g
     gd2 = gmax - (TWO_EPS - g)
     o = np.empty(2 * g.size)
-    o[0::2] = np.where((ap > 0.0) & (gd1 > 0.0), -(gd1 * gd1) * inv, np.inf)
-    o[1::2] = np.where((an < C) & (gd2 > 0.0), -(gd2 * gd2) * inv, np.inf)
-    y = np.concatenate([np.where(ap > 0.0, g, -np.inf), np.where(an < C, -(TWO_EPS - g), -np.inf)])
-    return o, float(y.max())
+    o[0::2] = np.where((ap > 0.0) & (gd1 > 0.0), (gd1 * gd1) * inv, -1.0)
+    o[1::2] = np.where((an < C) & (gd2 > 0.0), (gd2 * gd2) * inv, -1.0)
+    return o
 
 
 values = st.one_of(
@@ -84,9 +88,10 @@ def test_violator_is_the_first_variable_of_the_largest_bucket(data: st.DataObjec
     )
     bits = warm._position_bits(2 * n)
     v = _violator_values(ap, an, gp)
-    expected = _to_variable(_first_in_bucket(v, bits, largest=True), n)
-    got = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
+    expected = _to_variable(_first_in_bucket(v, bits, True, -np.inf), n)
+    got, m2 = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
     assert got == expected
+    assert m2 == _low_max(ap, an, gp)
     if got != -1:  # the chosen value is within 2^bits ulps of the maximum
         chosen = v[2 * (got % n) + (got >= n)]
         assert 0.0 <= v.max() - chosen <= 2.0**bits * np.spacing(abs(v.max()))
@@ -94,7 +99,7 @@ def test_violator_is_the_first_variable_of_the_largest_bucket(data: st.DataObjec
 
 @settings(max_examples=300, deadline=None)
 @given(st.data(), st.integers(1, 100), st.floats(0.0, 3.0))
-def test_partner_is_the_first_variable_of_the_smallest_bucket(
+def test_partner_is_the_first_variable_of_the_largest_decrease_bucket(
     data: st.DataObject, n: int, gmax: float
 ) -> None:
     codes = st.lists(st.integers(0, 2), min_size=n, max_size=n)
@@ -104,10 +109,9 @@ def test_partner_is_the_first_variable_of_the_smallest_bucket(
     inv = np.asarray(data.draw(st.lists(st.sampled_from([0.5, 1.0, 2.0]), min_size=n, max_size=n)))
     R = inv[None, :].copy()
     bits = warm._position_bits(2 * n)
-    o, m2 = _partner_values(ap, an, gp, inv, gmax)
-    converged = gmax + m2 < TOL
-    expected = -1 if converged else _to_variable(_first_in_bucket(o, bits, largest=False), n)
-    assert warm._partner(n, ap, an, gp, fv, R, 0, gmax, C, TWO_EPS, TOL, bits) == expected
+    o = _partner_gains(ap, an, gp, inv, gmax)
+    expected = _to_variable(_first_in_bucket(o, bits, True, -1.0), n)
+    assert warm._partner(n, ap, an, gp, fv, R, 0, gmax, C, TWO_EPS, bits) == expected
 
 
 def test_distinct_values_give_the_plain_first_extreme() -> None:
@@ -120,11 +124,11 @@ def test_distinct_values_give_the_plain_first_extreme() -> None:
         fv = np.zeros(n)
         bits = warm._position_bits(2 * n)
         v = _violator_values(ap, an, gp)
-        i = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
+        i, _ = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
         assert i == _to_variable(int(np.argmax(v)), n)
-        o, _ = _partner_values(ap, an, gp, np.ones(n), 2.0)
-        j = warm._partner(n, ap, an, gp, fv, np.ones((1, n)), 0, 2.0, C, TWO_EPS, TOL, bits)
-        assert j == _to_variable(int(np.argmin(o)), n)
+        o = _partner_gains(ap, an, gp, np.ones(n), 2.0)
+        j = warm._partner(n, ap, an, gp, fv, np.ones((1, n)), 0, 2.0, C, TWO_EPS, bits)
+        assert j == _to_variable(int(np.argmax(o)), n)
 
 
 def test_empty_working_sets_return_minus_one() -> None:
@@ -132,12 +136,14 @@ def test_empty_working_sets_return_minus_one() -> None:
     gp, fv = np.linspace(-1.0, 1.0, n), np.zeros(n)
     bits = warm._position_bits(2 * n)
     # I_up is empty when every alpha is at C and every alpha* at 0
-    assert warm._violator(n, np.full(n, C), np.zeros(n), gp, fv, C, TWO_EPS, bits) == -1
-    # I_low is empty when every alpha is 0 and every alpha* at C: converged
+    i, _ = warm._violator(n, np.full(n, C), np.zeros(n), gp, fv, C, TWO_EPS, bits)
+    assert i == -1
+    # I_low is empty when every alpha is 0 and every alpha* at C: its maximum is -inf
+    # (so solve stops), and no partner decreases the objective
+    _, m2 = warm._violator(n, np.zeros(n), np.full(n, C), gp, fv, C, TWO_EPS, bits)
+    assert m2 == -np.inf
     R = np.ones((1, n))
-    assert (
-        warm._partner(n, np.zeros(n), np.full(n, C), gp, fv, R, 0, 2.0, C, TWO_EPS, TOL, bits) == -1
-    )
+    assert warm._partner(n, np.zeros(n), np.full(n, C), gp, fv, R, 0, 2.0, C, TWO_EPS, bits) == -1
 
 
 @given(st.floats(allow_nan=False), st.floats(allow_nan=False))

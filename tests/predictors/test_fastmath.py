@@ -64,7 +64,7 @@ def test_no_nan_is_the_only_flag_set() -> None:
             assert not EXPS & _reached(disp), f"{name} calls an exp"
     assert sorted(flagged) == sorted(f"{warm.__name__}.{n}" for n in ("_partner", "_violator"))
     # the walk does reach through inlined helpers: the partner pass's objectives
-    assert "_objectives" in _reached(warm._partner)
+    assert "_gains" in _reached(warm._partner)
     assert "exp_poly7" in _reached(warm.kernel)
 
 
@@ -81,7 +81,7 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     p.predict_next()  # a solved state: multipliers at both bounds and free
     st, sc = p._st, p._sc
     n = int(st.ints[I_NP])
-    C, two_eps, tol = p._pr.C, 2.0 * p._pr.epsilon, p._pr.tol
+    C, two_eps = p._pr.C, 2.0 * p._pr.epsilon
     bits = warm._position_bits(2 * n)
     for c in range(n):
         sc.gp[c] = p._pr.epsilon - st.Py[c]
@@ -89,10 +89,10 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     for shift in np.linspace(-0.3, 0.3, 7):  # off the optimum: violators on both sides
         fv = st.fv[:n] + shift * rng.standard_normal(n)
         args = (n, st.ap, st.an, sc.gp, fv, C, two_eps, bits)
-        i = warm._violator(*args)
-        assert i == plain["_violator"](*args)
+        i, m2 = warm._violator(*args)
+        assert (i, m2) == plain["_violator"](*args)
         g = sc.gp[i % n] + fv[i % n]
         gmax = -g if i < n else two_eps - g
         for ci in range(n):
-            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, tol, bits)
+            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, bits)
             assert warm._partner(*a) == plain["_partner"](*a)

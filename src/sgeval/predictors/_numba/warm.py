@@ -8,11 +8,15 @@ pass over the pairs:
 * working-set selection (WSS 2) is branch-free: each pass computes a candidate
   value for every variable with ``select`` instructions and reduces int64 keys that
   carry the value's order and the variable's position (:func:`.numerics.ordered_bits`),
-  so one vector reduction gives the extreme and where it is;
+  so one vector reduction gives the extreme and where it is.  The first pass also
+  reduces the stopping rule's maximum over ``I_low``, so a converged solve ends before
+  the second pass; the second maximises the objective decrease, kept positive, whose
+  bits need no reordering;
 * the kernel uses a degree-7 polynomial ``exp`` (relative error below 7.5e-9,
-  :func:`.numerics.exp_poly7`); when gamma changes every kernel entry is recomputed (the
-  lower triangle, mirrored; ``n`` exps with time features, whose kernel is
-  Toeplitz) and ``f`` is rebuilt in the vectorisable order ``f += K_s beta_s``;
+  :func:`.numerics.exp_poly7`); when gamma changes every kernel entry is recomputed
+  (the lower triangle, its exps in one flat pass, mirrored; ``n`` exps with time
+  features, whose kernel is Toeplitz) and ``f`` is rebuilt in the vectorisable order
+  ``f += K_s beta_s``;
 * no shrinking: for ``l <= 100`` pairs a full vector pass is cheaper than the
   bookkeeping of an active set.
 
@@ -45,6 +49,7 @@ from sgeval.predictors._numba.numerics import (
     NO_NAN,
     dot_fma,
     exp_poly7,
+    float_to_bits,
     ordered_bits,
     select,
     vmax,
@@ -87,6 +92,28 @@ def _axpy_rows(K: Any, beta: Any, fv: Any, lo: int, n: int) -> None:
                 fv[t] += row[t] * b
 
 
+@njit(cache=True, error_model="numpy")
+def _lower_triangle(D: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
+    """``K[s, t] = exp(-gamma D[s, t])`` for ``t <= s < n``.  The exps run in one flat
+    pass over ``buf`` (the triangle row after row): row by row, in the loop that needs
+    them, the short rows' remainders and the caller's register pressure made each exp
+    about 3x dearer (docs/performance.md)."""
+    k = 0
+    for s in range(n):
+        row_d = D[s]
+        for t in range(s + 1):
+            buf[k + t] = -gamma * row_d[t]
+        k += s + 1
+    for k in range(n * (n + 1) // 2):
+        buf[k] = _kval(buf[k])
+    k = 0
+    for s in range(n):
+        row = K[s]
+        for t in range(s + 1):
+            row[t] = buf[k + t]
+        k += s + 1
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) -> None:
     """Bring the kernel rows and ``f = K beta`` (``beta = sc.beta``) up to date.
@@ -117,11 +144,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
             _axpy_rows(K, beta, fv, 0, n)
         else:
             # the lower triangle (half the exps), mirrored, then f row by row
-            for s in range(n):
-                row_d = D[s]
-                row = K[s]
-                for t in range(s + 1):
-                    row[t] = _kval(-gamma * row_d[t])
+            _lower_triangle(D, K, sc.tri, n, gamma)
             for s in range(n):
                 for t in range(s):
                     K[t, s] = K[s, t]
@@ -181,7 +204,6 @@ def _recip_row(st: State, ci: int, n: int) -> None:
 
 
 _KEY_MIN = -0x8000000000000000  # below every key
-_KEY_MAX = 0x7FFFFFFFFFFFFFFF  # above every key
 
 
 @njit(cache=True, inline="always")
@@ -203,24 +225,29 @@ def _variable(pos: int, n: int) -> int:
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _violator(
     n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, bits: int
-) -> int:
-    """WSS 2's first variable (``c``: alpha_c, ``n + c``: alpha*_c): the maximum of
-    ``-y G`` over ``I_up``, the first of equal keys (module docstring); -1 when ``I_up``
-    is empty.  One vector reduction of int64 keys (loads only, so the vectoriser needs
-    no aliasing checks); positions count down, so the largest key is the first."""
+) -> tuple[int, float]:
+    """WSS 2's first variable (``c``: alpha_c, ``n + c``: alpha*_c), the maximum of
+    ``-y G`` over ``I_up`` (the first of equal keys, module docstring; -1 when ``I_up``
+    is empty), and the maximum of ``y G`` over ``I_low`` (``-inf`` when it is empty),
+    which the stopping rule needs.  One vector reduction of int64 keys and one of
+    doubles (loads only, so the vectoriser needs no aliasing checks); positions count
+    down, so the largest key is the first."""
     low = (1 << bits) - 1
     top = ~low
     kmax = _KEY_MIN
+    m2 = -np.inf
     for c in range(n):
         g = gp[c] + fv[c]  # G of alpha_c (y = +1); alpha*_c has G = 2 epsilon - g
+        h = two_eps - g
         v1 = select(ap[c] < C, -g, -np.inf)
-        v2 = select(an[c] > 0.0, two_eps - g, -np.inf)
+        v2 = select(an[c] > 0.0, h, -np.inf)
         k1 = (ordered_bits(v1) & top) | (low - 2 * c)
         k2 = (ordered_bits(v2) & top) | (low - 2 * c - 1)
         kmax = max(kmax, max(k1, k2))
+        m2 = vmax(m2, vmax(select(ap[c] > 0.0, g, -np.inf), select(an[c] < C, -h, -np.inf)))
     if (kmax & top) == (ordered_bits(-np.inf) & top):
-        return -1
-    return _variable(low - (kmax & low), n)
+        return -1, m2
+    return _variable(low - (kmax & low), n), m2
 
 
 @njit(cache=True, error_model="numpy")
@@ -232,21 +259,18 @@ def _step(n: int, fv: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> 
 
 
 @njit(cache=True, inline="always")
-def _objectives(
+def _gains(
     a: float, b: float, g: float, inv: float, gmax: float, C: float, two_eps: float
-) -> tuple[float, float, float, float]:
+) -> tuple[float, float]:
     """For the pair with ``alpha = a``, ``alpha* = b``, ``g = gp + f`` and ``inv = R[ci, c]``
-    (``R = 1 / quad``): the objective decreases ``-(gd^2) inv`` of alpha and alpha*
-    (``+inf`` unless in ``I_low`` with ``gd > 0``) and their ``y G`` (``-inf`` unless
-    in ``I_low``)."""
-    h = two_eps - g
-    low_p = a > 0.0
-    low_n = b < C
+    (``R = 1 / quad``): the objective decreases ``(gd^2) inv`` of alpha and alpha*
+    (``-1`` unless in ``I_low`` with ``gd > 0``).  The decrease is kept positive, so
+    its bits are already an int64 of the same order (no :func:`.numerics.ordered_bits`)."""
     gd1 = gmax + g
-    gd2 = gmax - h
-    o1 = select(low_p & (gd1 > 0.0), -(gd1 * gd1) * inv, np.inf)
-    o2 = select(low_n & (gd2 > 0.0), -(gd2 * gd2) * inv, np.inf)
-    return o1, o2, select(low_p, g, -np.inf), select(low_n, -h, -np.inf)
+    gd2 = gmax - (two_eps - g)
+    p1 = select((a > 0.0) & (gd1 > 0.0), (gd1 * gd1) * inv, -1.0)
+    p2 = select((b < C) & (gd2 > 0.0), (gd2 * gd2) * inv, -1.0)
+    return p1, p2
 
 
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
@@ -261,29 +285,27 @@ def _partner(
     gmax: float,
     C: float,
     two_eps: float,
-    tol: float,
     bits: int,
 ) -> int:
     """WSS 2's second variable (``c``: alpha_c, ``n + c``: alpha*_c), given the first
-    one's pair ``ci`` and ``-y G`` value ``gmax``: the smallest objective decrease, the
-    first of equal keys (module docstring); -1 when the maximal violating pair is below
-    ``tol`` (converged) or no variable decreases the objective.
+    one's pair ``ci`` and ``-y G`` value ``gmax``: the largest objective decrease, the
+    first of equal keys (module docstring); -1 when no variable decreases the
+    objective.
 
-    One vector reduction (loads only) of the maximum of ``y G`` over ``I_low`` and of the
-    int64 keys of the objective decreases."""
+    One vector reduction (loads only) of int64 keys; positions count down, so the
+    largest key is the first.  A decrease is ``> 0`` or ``-1``, so valid keys are
+    ``>= 0`` and the others negative."""
     low = (1 << bits) - 1
     top = ~low
-    m2 = -np.inf
-    kmin = _KEY_MAX
+    kmax = _KEY_MIN
     for c in range(n):
-        o1, o2, y1, y2 = _objectives(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
-        m2 = vmax(m2, vmax(y1, y2))
-        k1 = (ordered_bits(o1) & top) | (2 * c)
-        k2 = (ordered_bits(o2) & top) | (2 * c + 1)
-        kmin = min(kmin, min(k1, k2))
-    if gmax + m2 < tol or (kmin & top) == (ordered_bits(np.inf) & top):
+        p1, p2 = _gains(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
+        k1 = (float_to_bits(p1) & top) | (low - 2 * c)
+        k2 = (float_to_bits(p2) & top) | (low - 2 * c - 1)
+        kmax = max(kmax, max(k1, k2))
+    if kmax < 0:
         return -1
-    return _variable(kmin & low, n)
+    return _variable(low - (kmax & low), n)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -317,16 +339,18 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     for c in range(n):
         gp[c] = epsilon - st.Py[c]
     bits = _position_bits(2 * n)
-    i = _violator(n, ap, an, gp, fv, C, two_eps, bits)
+    i, m2 = _violator(n, ap, an, gp, fv, C, two_eps, bits)
     it = 0
     while i != -1 and (max_iter == -1 or it < max_iter):
         ci = i if i < n else i - n
         g = gp[ci] + fv[ci]  # as _violator forms it; f does not change until the step
         gmax = -g if i < n else two_eps - g  # -y G of the chosen variable
+        if gmax + m2 < tol:  # the maximal violating pair is below tol: converged
+            break
         qdi = qdiag[ci]
         if st.rvalid[ci] == 0:
             _recip_row(st, ci, n)
-        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, tol, bits)
+        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, bits)
         if j == -1:
             break
         cj = j if j < n else j - n
@@ -351,7 +375,7 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
         dbi = (ai - old_ai) if i < n else (old_ai - ai)
         dbj = (aj - old_aj) if j < n else (old_aj - aj)
         _step(n, fv, K, ci, cj, dbi, dbj)
-        i = _violator(n, ap, an, gp, fv, C, two_eps, bits)
+        i, m2 = _violator(n, ap, an, gp, fv, C, two_eps, bits)
     _snap(n, ap, an, fv, K, C)
     for c in range(n):
         beta[c] = ap[c] - an[c]

@@ -134,6 +134,9 @@ class Scratch(NamedTuple):
     """(ms d,) the query point; the gamma rule's copy of ``X``."""
     v1: Any
     """(ms d,) the difference vector of the prediction; the gamma rule's scratch."""
+    tri: Any
+    """(ms (ms + 1) / 2,) fast engine: the kernel's lower triangle, row after row (the
+    exps' arguments, then their values)."""
 
 
 class Params(NamedTuple):
@@ -202,6 +205,7 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         gp=f64(ms),
         v0=f64(ms * d),
         v1=f64(ms * d),
+        tri=f64(ms * (ms + 1) // 2),
     )
     return state, scratch
 
