@@ -293,8 +293,8 @@ def _partner(
     objective.
 
     One vector reduction (loads only) of int64 keys; positions count down, so the
-    largest key is the first.  A decrease is ``> 0`` or ``-1``, so valid keys are
-    ``>= 0`` and the others negative."""
+    largest key is the first.  A decrease is ``>= 0`` (``-1`` where there is none), so
+    valid keys are ``>= 0`` and the others negative."""
     low = (1 << bits) - 1
     top = ~low
     kmax = _KEY_MIN
