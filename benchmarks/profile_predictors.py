@@ -7,7 +7,15 @@ rule, the forecast and the bookkeeping); and on empty actions (the Python
 call overhead of ``reset`` and ``predict_sequence``).  The solver's share is
 the difference.  The fast engine's iterations per input are counted too.
 
-    python benchmarks/profile_predictors.py [--actions 6]
+``--per-config`` prints the same split for the fast engine configuration by
+configuration, with its iterations and the solver's time per iteration.
+``--mix-repeats R`` times only the fast engine over the whole mix, ``R`` times in
+one process, and prints the least and the median time per input: the figure to
+compare between two commits, run from a worktree of each in turn (the spread of
+the least is about 1%, where the ratios to sklearn move by 5-10% between runs).
+
+    python benchmarks/profile_predictors.py [--actions 6] [--per-config]
+    python benchmarks/profile_predictors.py --mix-repeats 30
 """
 
 from __future__ import annotations
@@ -51,13 +59,84 @@ def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> l
     return its
 
 
+def mix(rng: np.random.Generator, actions: int) -> list[tuple[str, str | float, np.ndarray]]:
+    """The benchmark mix: ``(features, gamma, streams)`` of every configuration."""
+    return [
+        (features, gamma, amplitude * rng.uniform(-1.0, 1.0, (actions, 100)))
+        for amplitude in AMPLITUDES
+        for features in FEATURES
+        for gamma in GAMMAS
+    ]
+
+
+def mix_repeats(rng: np.random.Generator, actions: int, repeats: int) -> None:
+    """The fast engine alone over the whole mix, ``repeats`` times: least and median
+    microseconds per input."""
+    runs = [(SVRPredictor(engine="fast", features=f, gamma=g), s) for f, g, s in mix(rng, actions)]
+    for p, streams in runs:
+        run_action(p, streams[0], -1)
+    n_inputs = sum(s.size for _, s in runs)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for p, streams in runs:
+            for psis in streams:
+                run_action(p, psis, -1)
+        times.append(1e6 * (time.perf_counter() - t0) / n_inputs)
+    print(
+        f"fast engine over the mix ({n_inputs} inputs, {repeats} repeats): "
+        f"least {min(times):.3f} us per input, median {np.median(times):.3f}"
+    )
+
+
+def per_config(rng: np.random.Generator, actions: int) -> None:
+    """The fast engine's time, solver share and iterations, configuration by configuration."""
+    print(
+        "| A | features | gamma | us/input | without the solver | solver | iterations "
+        "(mean / median) | solver us per iteration |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for k, (features, gamma, streams) in enumerate(mix(rng, actions)):
+        amplitude = AMPLITUDES[k // (len(FEATURES) * len(GAMMAS))]
+        p = SVRPredictor(engine="fast", features=features, gamma=gamma)
+        run_action(p, streams[0], -1)
+        run_action(p, streams[0], 0)
+        t = np.zeros(2)
+        for _ in range(3):
+            for psis in streams:
+                for j, mi in enumerate((-1, 0)):
+                    t0 = time.perf_counter()
+                    run_action(p, psis, mi)
+                    t[j] += time.perf_counter() - t0
+        t *= 1e6 / (3 * streams.size)
+        its = np.array(fast_iterations(features, gamma, streams))
+        per_it = (t[0] - t[1]) * streams.size / max(int(its.sum()), 1)
+        print(
+            f"| {amplitude} | {features} | {gamma} | {t[0]:.2f} | {t[1]:.2f} | "
+            f"{100 * (t[0] - t[1]) / t[0]:.0f}% | {its.mean():.1f} / {np.median(its):.0f} | "
+            f"{per_it:.3f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--actions", type=int, default=6, help="actions per configuration")
     parser.add_argument("--seed", type=int, default=20250101)
+    parser.add_argument(
+        "--per-config", action="store_true", help="the fast engine's split per configuration"
+    )
+    parser.add_argument(
+        "--mix-repeats", type=int, default=0, help="time the fast engine alone over the mix"
+    )
     args = parser.parse_args(argv)
     print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
     rng = np.random.default_rng(args.seed)
+    if args.mix_repeats > 0:
+        mix_repeats(rng, args.actions, args.mix_repeats)
+        return 0
+    if args.per_config:
+        per_config(rng, args.actions)
+        return 0
     totals = {e: np.zeros(3) for e in ("exact", "fast")}
     iters: list[int] = []
     n_inputs = 0

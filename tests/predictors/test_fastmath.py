@@ -1,9 +1,10 @@
 """The compiled engines' fast-math flags change no result.
 
 The one flag set in use is ``numerics.NO_NAN`` (``nnan``, ``nsz``), on the fast engine's
-working-set passes: no ``reassoc`` (it breaks ``exp_reduce``), no ``contract`` (it fuses
-a multiply and an add into a different rounding) and no ``ninf`` (the reductions use
-infinite sentinels); and no function with fast-math flags calls an ``exp``.
+working-set passes and the bounds pass of its intercept rule: no ``reassoc`` (it breaks
+``exp_reduce``), no ``contract`` (it fuses a multiply and an add into a different
+rounding) and no ``ninf`` (the reductions use infinite sentinels); and no function
+with fast-math flags calls an ``exp``.
 """
 
 from __future__ import annotations
@@ -62,7 +63,9 @@ def test_no_nan_is_the_only_flag_set() -> None:
         if flags:
             flagged[name] = disp
             assert not EXPS & _reached(disp), f"{name} calls an exp"
-    assert sorted(flagged) == sorted(f"{warm.__name__}.{n}" for n in ("_partner", "_violator"))
+    assert sorted(flagged) == sorted(
+        f"{warm.__name__}.{n}" for n in ("_partner", "_rho_bounds", "_violator")
+    )
     # the walk does reach through inlined helpers: the partner pass's objectives
     assert "_gains" in _reached(warm._partner)
     assert "exp_poly7" in _reached(warm.kernel)
@@ -72,7 +75,8 @@ def test_no_nan_is_the_only_flag_set() -> None:
 def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     # the same two passes compiled without flags choose the same working sets
     plain = {
-        n: njit(error_model="numpy")(getattr(warm, n).py_func) for n in ("_violator", "_partner")
+        n: njit(error_model="numpy")(getattr(warm, n).py_func)
+        for n in ("_violator", "_partner", "_rho_bounds")
     }
     rng = np.random.default_rng(7)
     p = SVRPredictor(engine="fast", features=features, gamma="scale")
@@ -91,6 +95,8 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
         args = (n, st.ap, st.an, sc.gp, fv, C, two_eps, bits)
         i, m2 = warm._violator(*args)
         assert (i, m2) == plain["_violator"](*args)
+        b = (n, st.ap, st.an, st.Py, fv, C, p._pr.epsilon)
+        assert warm._rho_bounds(*b) == plain["_rho_bounds"](*b)
         g = sc.gp[i % n] + fv[i % n]
         gmax = -g if i < n else two_eps - g
         for ci in range(n):

@@ -14,6 +14,7 @@ from scipy.linalg.blas import ddot
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.svm import SVR
 
+from sgeval.predictors._blas import ddot_form
 from sgeval.predictors._numba import libsvm, numerics, smo
 from sgeval.predictors._numba.window import Params, allocate
 from sgeval.predictors.svr import SVRPredictor
@@ -128,6 +129,7 @@ def solve(
         tol=tol,
         shrinking=shrinking,
         max_iter=max_iter,
+        dot_fused=True,
     )
     rho, n_iter = libsvm.solve(st, sc, pr, n)
     return sc.coef.copy(), rho, n_iter
@@ -282,20 +284,19 @@ def test_np_var_of_2d_array_like_numpy() -> None:
         assert numerics.np_var(flat, flat.size, np.empty(flat.size)) == X.var()
 
 
-def test_dot_fma_like_openblas_ddot() -> None:
+def test_dot_products_as_the_installed_ddot_forms_them() -> None:
+    form = ddot_form()
+    assert form in ("fused", "plain"), (
+        "this machine's BLAS forms short dot products in neither known way: the exact "
+        "engine's AR windows of 2 or more cannot equal scikit-learn here"
+    )
     rng = np.random.default_rng(4)
-    worst_ulps = 0.0
     for n in range(1, 16):
         for _ in range(200):
             a = rng.standard_normal(n)
             b = rng.standard_normal(n)
-            ours = numerics.dot_fma(a, b)
-            ref = ddot(a, b)
-            if n == 1:
-                assert ours == a[0] * b[0]
-            worst_ulps = max(worst_ulps, abs(ours - ref) / np.spacing(abs(ref)))
-    # equal on x86-64 OpenBLAS; any BLAS agrees to a few ulp
-    assert worst_ulps <= 4
+            ours = numerics.dot_fma(a, b) if form == "fused" else numerics.dot_plain(a, b, n)
+            assert ours == ddot(a, b), (form, n)
 
 
 def test_exp_fast_accuracy() -> None:

@@ -22,7 +22,11 @@ Engines:
 * ``"exact"`` (default): a numba port of libsvm's SMO (see :mod:`._numba.libsvm`),
   operation by operation, meant to give the reference's forecasts bit for bit
   (``tests/predictors/test_smo_exact.py`` asserts equality on fixed streams and
-  ``1e-9`` on arbitrary ones).
+  ``1e-9`` on arbitrary ones).  With two or more features (AR windows of 2 or more)
+  that takes the installed BLAS's way of forming short dot products, which depends on
+  the CPU: the engine probes it once per process (:func:`._blas.ddot_form`) and forms
+  its own the same way.  A BLAS that forms them in neither of the two known ways
+  (``"other"``) leaves those windows within about 1e-15 of the reference, not equal.
 * ``"fast"``: the same dual problem warm-started from the previous forecast's
   multipliers (a new pair enters with ``alpha = alpha* = 0``; when the oldest
   pair leaves a full window the newcomer takes over its coefficient, which keeps
@@ -59,6 +63,7 @@ from sgeval._validation import (
     check_positive,
 )
 from sgeval.errors import ConfigError, describe
+from sgeval.predictors._blas import ddot_form
 from sgeval.predictors._compiled import ArrayState
 from sgeval.predictors._numba import engine, warm
 from sgeval.predictors._numba.window import (
@@ -154,6 +159,7 @@ class SVRPredictor(ArrayState, WindowedPredictor):
             tol=self.tol,
             shrinking=True,
             max_iter=-1,
+            dot_fused=self.engine != "exact" or ddot_form() == "fused",
         )
         self._st, self._sc = allocate(self.max_samples, self._dim, self._cap)
 

@@ -55,7 +55,11 @@ def _forecast(st: State, sc: Scratch, pr: Params) -> float:
         rho = libsvm.fit(st, sc, pr, n, g) if pr.exact else warm.fit(st, sc, pr, n, g)
         q = sc.v0[: st.PX.shape[1]]
         query_point(st.hist, st.ints, q, pr.time_features)
-        f = libsvm.predict(st, sc, q, n, g, rho) if pr.exact else warm.predict(st, sc, q, n, g, rho)
+        f = (
+            libsvm.predict(st, sc, q, n, g, rho, pr.dot_fused)
+            if pr.exact
+            else warm.predict(st, sc, q, n, g, rho)
+        )
     st.fl[F_FORECAST] = f
     st.ints[I_CACHED] = 1
     return f

@@ -9,8 +9,9 @@ that the engine reproduces ``sklearn.svm.SVR`` bit for bit.  What that takes:
   cache) while the diagonal ``QD`` and the prediction use double;
 * the squared distance in the solver is ``(|x_i|^2 + |x_j|^2) - 2 x_i.x_j`` and
   in the prediction ``|x - sv|^2`` of the difference vector, both dot products
-  formed as OpenBLAS's ``ddot`` forms short vectors (:func:`.numerics.dot_fma`), and
-  ``exp`` is the C library's, as in libsvm;
+  formed as the installed BLAS's ``ddot`` forms short vectors (fused multiply-adds,
+  :func:`.numerics.dot_fma`, or plain products, :func:`.numerics.dot_plain`, by CPU:
+  :mod:`sgeval.predictors._blas`), and ``exp`` is the C library's, as in libsvm;
 * shrinking, gradient reconstruction (both of its loop orders), the iteration
   counter that triggers shrinking, the clipping of the two-variable update and
   the intercept rule (:mod:`.smo`) are libsvm's;
@@ -41,7 +42,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, exp_fast, float_to_bits
+from sgeval.predictors._numba.numerics import dot_fma, dot_plain, exp_fast, float_to_bits
 from sgeval.predictors._numba.smo import (
     FREE,
     LOWER,
@@ -140,9 +141,11 @@ def kernel(st: State, n: int, gamma: float, time_features: bool, e: Any) -> None
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def predict(st: State, sc: Scratch, q: Any, npairs: int, gamma: float, rho: float) -> float:
+def predict(
+    st: State, sc: Scratch, q: Any, npairs: int, gamma: float, rho: float, fused: bool
+) -> float:
     """libsvm's decision value at ``q``: sum over support vectors (training order) of
-    ``sc.coef`` times the kernel, minus rho."""
+    ``sc.coef`` times the kernel, minus rho (``fused``: :attr:`.window.Params.dot_fused`)."""
     PX = st.PX
     coef = sc.coef
     diff = sc.v1[: PX.shape[1]]
@@ -153,7 +156,8 @@ def predict(st: State, sc: Scratch, q: Any, npairs: int, gamma: float, rho: floa
         if math.fabs(a) > 0.0:
             for j in range(d):
                 diff[j] = q[j] - PX[c, j]
-            total += a * math.exp(-gamma * dot_fma(diff, diff))
+            sq = dot_fma(diff, diff) if fused else dot_plain(diff, diff, d)
+            total += a * math.exp(-gamma * sq)
     return total - rho
 
 

@@ -17,8 +17,8 @@
 Never compile :func:`exp_reduce`, or anything that inlines it, with ``fastmath``
 including ``reassoc``: LLVM then folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the
 result silently becomes ``2^k``.  The only fast-math flags in this package are
-:data:`NO_NAN`, on the fast engine's working-set reductions (:mod:`.warm`), which call no
-``exp``.
+:data:`NO_NAN`, on the fast engine's working-set reductions and the bounds of its
+intercept rule (:mod:`.warm`), which call no ``exp``.
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ __all__ = [
     "ordered_bits",
     "select",
     "vmax",
+    "vmin",
 ]
 
 # --------------------------------------------------------------------------- intrinsics
@@ -139,6 +140,7 @@ def _binary_f64(name: str) -> Any:
 
 
 _maxnum_intrinsic = _binary_f64("llvm.maxnum.f64")
+_minnum_intrinsic = _binary_f64("llvm.minnum.f64")
 
 
 @intrinsic
@@ -161,6 +163,12 @@ def _select_intrinsic(typingctx: Any, cond: Any, a: Any, b: Any) -> Any:
 def vmax(a: float, b: float) -> float:
     """The larger of ``a`` and ``b`` (``llvm.maxnum``)."""
     return _maxnum_intrinsic(a, b)
+
+
+@njit(cache=True, inline="always")
+def vmin(a: float, b: float) -> float:
+    """The smaller of ``a`` and ``b`` (``llvm.minnum``)."""
+    return _minnum_intrinsic(a, b)
 
 
 @njit(cache=True, inline="always")

@@ -29,13 +29,16 @@ vectors' gradients agree to a few ulps, so such near-ties do occur and the solve
 can differ in its last bits from a scan's; the engine's contract is its agreement with
 scikit-learn (``tests/predictors``), not a path.
 
-The two-variable step and the intercept rule are libsvm's (:mod:`.smo`).  The two
-working-set passes are compiled with :data:`.numerics.NO_NAN` (``nnan``, ``nsz``), which
-changes none of their results: their operands are never NaN (finite inputs; kernel
-values in ``[0, 1]``; reciprocal curvatures at most ``1 / 2.2e-16``, since an RBF
-``quad = 2 - 2 K`` is 0, which becomes ``TAU``, or at least one ulp of 2), and they
-compare zeros only with ``==``.  Nothing else here uses ``fastmath`` (see
-:mod:`.numerics` for why ``exp`` must not).
+The two-variable step is libsvm's (:mod:`.smo`); so is the intercept rule, computed
+branch-free with the same bits (:func:`_rho`, tested against :func:`.smo.rho_add`).  The two
+working-set passes and the intercept rule's bounds pass are compiled with
+:data:`.numerics.NO_NAN` (``nnan``, ``nsz``), which changes none of their results: their
+operands are never NaN (finite inputs; kernel values in ``[0, 1]``; reciprocal
+curvatures at most ``1 / 2.2e-16``, since an RBF ``quad = 2 - 2 K`` is 0, which becomes
+``TAU``, or at least one ulp of 2), and they compare zeros only with ``==`` (the bounds
+pass may return either zero of a max or min, which the midpoint rule cannot tell
+apart).  Nothing else here uses ``fastmath`` (see :mod:`.numerics` for why ``exp`` must
+not).
 """
 
 from __future__ import annotations
@@ -53,8 +56,9 @@ from sgeval.predictors._numba.numerics import (
     ordered_bits,
     select,
     vmax,
+    vmin,
 )
-from sgeval.predictors._numba.smo import TAU, clip_step, rho_add, rho_final, rho_start, status
+from sgeval.predictors._numba.smo import TAU, clip_step
 from sgeval.predictors._numba.window import (
     F_KGAMMA,
     I_FV,
@@ -412,15 +416,47 @@ def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, C: float) -> None:
                     fv[e] += row[e] * db
 
 
+@njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
+def _rho_bounds(
+    n: int, ap: Any, an: Any, Py: Any, fv: Any, C: float, epsilon: float
+) -> tuple[float, float, int]:
+    """The bounds part of libsvm's intercept rule, branch-free (one vector pass):
+    ``(ub, lb, nr_free)`` of :func:`.smo.rho_add` over the ``2l`` variables.  A max or
+    min does not depend on the order, so the result is the sequential one (up to the
+    sign of a zero, which ``(ub + lb) / 2`` cannot turn into a different decision)."""
+    ub = np.inf
+    lb = -np.inf
+    nr_free = 0
+    for c in range(n):
+        g = epsilon - Py[c] + fv[c]  # y G of alpha_c
+        h = -(epsilon + Py[c] - fv[c])  # y G of alpha*_c
+        a = ap[c]
+        b = an[c]
+        ub = vmin(ub, vmin(select(a <= 0.0, g, np.inf), select(b >= C, h, np.inf)))
+        lb = vmax(lb, vmax(select(a >= C, g, -np.inf), select(b <= 0.0, h, -np.inf)))
+        nr_free += ((a > 0.0) & (a < C)) + ((b > 0.0) & (b < C))
+    return ub, lb, nr_free
+
+
 @njit(cache=True, error_model="numpy")
 def _rho(n: int, ap: Any, an: Any, Py: Any, fv: Any, C: float, epsilon: float) -> float:
-    """libsvm's intercept rule over the 2l variables (alpha first, then alpha*)."""
-    acc = rho_start()
+    """libsvm's intercept rule over the 2l variables (alpha first, then alpha*): the mean
+    of ``y G`` over the free variables, else the midpoint of the bounds.
+
+    Branch-free: the free values are summed in libsvm's order with ``+0.0`` in place of
+    the others, which changes no bit (a sum that starts at ``+0.0`` is never ``-0.0``
+    in round-to-nearest, and ``s + 0.0 == s`` for every other ``s``)."""
+    ub, lb, nr_free = _rho_bounds(n, ap, an, Py, fv, C, epsilon)
+    if nr_free == 0:
+        return (ub + lb) / 2
+    total = 0.0
     for c in range(n):
-        acc = rho_add(acc, epsilon - Py[c] + fv[c], status(ap[c], C), True)
+        a = ap[c]
+        total += select((a > 0.0) & (a < C), epsilon - Py[c] + fv[c], 0.0)
     for c in range(n):
-        acc = rho_add(acc, -(epsilon + Py[c] - fv[c]), status(an[c], C), False)
-    return rho_final(acc)
+        b = an[c]
+        total += select((b > 0.0) & (b < C), -(epsilon + Py[c] - fv[c]), 0.0)
+    return total / nr_free
 
 
 # --------------------------------------------------------------------------- protocol

@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, fma, np_mean, np_var
+from sgeval.predictors._numba.numerics import dot_fma, dot_plain, fma, np_mean, np_var
 
 __all__ = [
     "F_FORECAST",
@@ -162,6 +162,11 @@ class Params(NamedTuple):
     """libsvm's shrinking (exact engine only)."""
     max_iter: int
     """Iteration limit, -1 for none."""
+    dot_fused: bool
+    """Dot products (pair distances, the exact engine's prediction) as sequential fused
+    multiply-adds, else as plain products added in order: the exact engine takes the
+    form of the installed BLAS (:func:`sgeval.predictors._blas.ddot_form`), the fast one
+    always fuses (the same results on every CPU)."""
 
 
 def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
@@ -318,17 +323,22 @@ def push(st: State, pr: Params, psi: float) -> None:
             an[s] = 0.0
         store_pair(PX, Py, s, hist, ints, psi, pr.time_features, pr.window)
         xs = PX[s]
-        xsq[s] = dot_fma(xs, xs)
+        xsq[s] = dot_fma(xs, xs) if pr.dot_fused else dot_plain(xs, xs, xs.shape[0])
         # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric); the
-        # dot products are dot_fma's, accumulated feature by feature over the whole row
-        # (the same operations in the same order) so that the row loops vectorise
+        # dot products are dot_fma's (or dot_plain's), accumulated feature by feature
+        # over the whole row (the same operations in the same order) so that the row
+        # loops vectorise
         drow = D[s]
         for t in range(s + 1):
             drow[t] = 0.0
         for j in range(PX.shape[1]):
             xj = xs[j]
-            for t in range(s + 1):
-                drow[t] = fma(xj, PX[t, j], drow[t])
+            if pr.dot_fused:
+                for t in range(s + 1):
+                    drow[t] = fma(xj, PX[t, j], drow[t])
+            else:
+                for t in range(s + 1):
+                    drow[t] = drow[t] + xj * PX[t, j]
         for t in range(s + 1):
             drow[t] = (xsq[s] + xsq[t]) - 2.0 * drow[t]
         for t in range(s):
