@@ -196,16 +196,24 @@ def exact_section(out: Path) -> list[str]:
     for res_e in exact.results:
         label = ",".join(f"{k}={v}" for k, v in res_e.options)
         res_f = fast.result(res_e.method, res_e.seed, label)
-        rows.append(
-            [
-                res_e.method,
-                res_e.seed,
-                int(res_f.tables["trials"]["actions"].sum()),
-                int(res_e.tables["trials"]["actions"].sum()),
-            ]
-        )
-    header = ["method", "seed", "total, fast", "total, exact"]
-    return [*lines, markdown_table(header, rows), ""]
+        cells: list[Any] = [res_e.method, res_e.seed]
+        for res in (res_f, res_e):
+            acts = res.tables["trials"]["actions"]
+            cells += [f"{acts[300:400].mean():.1f} / {acts[700:800].mean():.1f}", int(acts.sum())]
+        rows.append(cells)
+    header = ["method", "seed", "fast: W1 / W2", "total, fast", "exact: W1 / W2", "total, exact"]
+    claims = {"fast": _claims(fast), "exact": _claims(exact)}
+    return [
+        *lines,
+        markdown_table(header, rows),
+        "",
+        "Claim tests of layout `default` under `A14-per-action`, by engine:",
+        "",
+        claims_markdown(claims)
+        .replace("option sets", "engines")
+        .replace("| option set |", "| engine |"),
+        "",
+    ]
 
 
 def main(argv: list[str]) -> int:

@@ -167,7 +167,8 @@ class TestTimeVariation:
 # -- Eq. 9: integration -----------------------------------------------------------------------
 class TestIntegrate:
     def test_known_answers(self) -> None:
-        assert float(F.integrate(1.0, 0.125, 1.0)) == 0.5
+        # within an ulp: NumPy's cbrt is not exact for every exact cube on every CPU
+        assert float(F.integrate(1.0, 0.125, 1.0)) == pytest.approx(0.5, rel=2.0**-52)
         assert float(F.integrate(0.8, 0.5, 0.2)) == pytest.approx(0.08 ** (1 / 3), rel=1e-15)
         assert float(F.integrate(0.0, 1.0, 1.0)) == 0.0
         assert float(F.integrate(1.0, 1.0, 1.0)) == 1.0

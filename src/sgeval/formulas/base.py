@@ -254,8 +254,12 @@ def no_change_count_step(
 def integrate(ES: ArrayLike, EP: ArrayLike, ET: ArrayLike) -> FloatArray:
     """Eq. 9: the sensor evaluation ``E``, the geometric mean of the three perspectives.
 
+    The cube root is NumPy's ``cbrt``, which is within an ulp of the exact root but not
+    always exact, even for an exact cube: it depends on the CPU (``cbrt(0.125)`` is
+    ``0.5 - 2^-54`` on an AMD EPYC, 0.5 on the Intel machine this was first run on).
+
     Example:
-        >>> float(integrate(1.0, 0.125, 1.0))
+        >>> round(float(integrate(1.0, 0.125, 1.0)), 12)
         0.5
     """
     es, ep, et = _f64(ES, "ES"), _f64(EP, "EP"), _f64(ET, "ET")
