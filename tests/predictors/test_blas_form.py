@@ -1,4 +1,4 @@
-"""The probe of how the installed BLAS forms short dot products (``predictors._blas``)."""
+"""The probe of how the installed BLAS forms short dot products (``predictors.blas``)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sgeval.predictors import SVRPredictor
-from sgeval.predictors._blas import FORMS, classify, ddot_form
 from sgeval.predictors._numba import numerics
+from sgeval.predictors.blas import FORMS, classify, ddot_form
 
 
 def fused(a: np.ndarray, b: np.ndarray) -> float:

@@ -14,9 +14,9 @@ from scipy.linalg.blas import ddot
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.svm import SVR
 
-from sgeval.predictors._blas import ddot_form
 from sgeval.predictors._numba import libsvm, numerics, smo
 from sgeval.predictors._numba.window import Params, allocate
+from sgeval.predictors.blas import ddot_form
 from sgeval.predictors.svr import SVRPredictor
 
 TOL_DF = 1e-9  # the documented bound, for arbitrary streams (property test)

@@ -209,6 +209,7 @@ def test_config_json_records_provenance(reference: Path) -> None:
     for name in ("numpy", "scipy", "scikit-learn", "numba", "gymnasium", "torch"):
         assert name in cfg["versions"], name
     assert cfg["versions"]["numpy"] == np.__version__
+    assert cfg["versions"]["blas_ddot"] in ("fused", "plain", "other")
     session = cfg["sessions"][-1]
     assert session["ended_at"] >= session["started_at"] and session["wall_time_s"] >= 0
 

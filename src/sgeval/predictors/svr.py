@@ -24,7 +24,7 @@ Engines:
   (``tests/predictors/test_smo_exact.py`` asserts equality on fixed streams and
   ``1e-9`` on arbitrary ones).  With two or more features (AR windows of 2 or more)
   that takes the installed BLAS's way of forming short dot products, which depends on
-  the CPU: the engine probes it once per process (:func:`._blas.ddot_form`) and forms
+  the CPU: the engine probes it once per process (:func:`.blas.ddot_form`) and forms
   its own the same way.  A BLAS that forms them in neither of the two known ways
   (``"other"``) leaves those windows within about 1e-15 of the reference, not equal.
 * ``"fast"``: the same dual problem warm-started from the previous forecast's
@@ -63,7 +63,6 @@ from sgeval._validation import (
     check_positive,
 )
 from sgeval.errors import ConfigError, describe
-from sgeval.predictors._blas import ddot_form
 from sgeval.predictors._compiled import ArrayState
 from sgeval.predictors._numba import engine, warm
 from sgeval.predictors._numba.window import (
@@ -80,6 +79,7 @@ from sgeval.predictors._numba.window import (
     push_history,
 )
 from sgeval.predictors.base import WindowedPredictor
+from sgeval.predictors.blas import ddot_form
 from sgeval.predictors.registry import ENGINES
 
 __all__ = ["ENGINES", "FEATURES", "SVRPredictor"]

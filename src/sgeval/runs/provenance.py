@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from sgeval.errors import ConfigError
+from sgeval.predictors.blas import ddot_form
 from sgeval.runs.store import UNIT_FORMAT, atomic_write, json_bytes, read_config_json
 
 __all__ = ["code_state", "finish_session", "package_versions", "prepare_folder", "utc_now"]
@@ -39,13 +40,17 @@ _PACKAGES = (
 
 
 def package_versions(extra: Iterable[str] = ()) -> dict[str, str | None]:
-    """Installed versions of the packages a run depends on (None when not installed)."""
+    """Installed versions of the packages a run depends on (None when not installed), and
+    ``blas_ddot``: how SciPy's BLAS forms short dot products on this machine
+    (:func:`sgeval.predictors.blas.ddot_form`), which the exact SVR engine copies, so
+    that its AR windows of 2 or more depend on it."""
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in (*_PACKAGES, *extra):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = None
+    out["blas_ddot"] = ddot_form()
     return out
 
 

@@ -11,7 +11,7 @@ that the engine reproduces ``sklearn.svm.SVR`` bit for bit.  What that takes:
   in the prediction ``|x - sv|^2`` of the difference vector, both dot products
   formed as the installed BLAS's ``ddot`` forms short vectors (fused multiply-adds,
   :func:`.numerics.dot_fma`, or plain products, :func:`.numerics.dot_plain`, by CPU:
-  :mod:`sgeval.predictors._blas`), and ``exp`` is the C library's, as in libsvm;
+  :mod:`sgeval.predictors.blas`), and ``exp`` is the C library's, as in libsvm;
 * shrinking, gradient reconstruction (both of its loop orders), the iteration
   counter that triggers shrinking, the clipping of the two-variable update and
   the intercept rule (:mod:`.smo`) are libsvm's;

@@ -165,7 +165,7 @@ class Params(NamedTuple):
     dot_fused: bool
     """Dot products (pair distances, the exact engine's prediction) as sequential fused
     multiply-adds, else as plain products added in order: the exact engine takes the
-    form of the installed BLAS (:func:`sgeval.predictors._blas.ddot_form`), the fast one
+    form of the installed BLAS (:func:`sgeval.predictors.blas.ddot_form`), the fast one
     always fuses (the same results on every CPU)."""
 
 
