@@ -59,10 +59,11 @@ def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> l
     return its
 
 
-def mix(rng: np.random.Generator, actions: int) -> list[tuple[str, str | float, np.ndarray]]:
-    """The benchmark mix: ``(features, gamma, streams)`` of every configuration."""
+def mix(rng: np.random.Generator, actions: int) -> list[tuple[float, str, str | float, np.ndarray]]:
+    """The benchmark mix: ``(amplitude, features, gamma, streams)`` of every configuration,
+    drawn in this order from ``rng``."""
     return [
-        (features, gamma, amplitude * rng.uniform(-1.0, 1.0, (actions, 100)))
+        (amplitude, features, gamma, amplitude * rng.uniform(-1.0, 1.0, (actions, 100)))
         for amplitude in AMPLITUDES
         for features in FEATURES
         for gamma in GAMMAS
@@ -72,7 +73,9 @@ def mix(rng: np.random.Generator, actions: int) -> list[tuple[str, str | float, 
 def mix_repeats(rng: np.random.Generator, actions: int, repeats: int) -> None:
     """The fast engine alone over the whole mix, ``repeats`` times: least and median
     microseconds per input."""
-    runs = [(SVRPredictor(engine="fast", features=f, gamma=g), s) for f, g, s in mix(rng, actions)]
+    runs = [
+        (SVRPredictor(engine="fast", features=f, gamma=g), s) for _, f, g, s in mix(rng, actions)
+    ]
     for p, streams in runs:
         run_action(p, streams[0], -1)
     n_inputs = sum(s.size for _, s in runs)
@@ -96,8 +99,7 @@ def per_config(rng: np.random.Generator, actions: int) -> None:
         "(mean / median) | solver us per iteration |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for k, (features, gamma, streams) in enumerate(mix(rng, actions)):
-        amplitude = AMPLITUDES[k // (len(FEATURES) * len(GAMMAS))]
+    for amplitude, features, gamma, streams in mix(rng, actions):
         p = SVRPredictor(engine="fast", features=features, gamma=gamma)
         run_action(p, streams[0], -1)
         run_action(p, streams[0], 0)
@@ -140,22 +142,19 @@ def main(argv: list[str] | None = None) -> int:
     totals = {e: np.zeros(3) for e in ("exact", "fast")}
     iters: list[int] = []
     n_inputs = 0
-    for amplitude in AMPLITUDES:
-        for features in FEATURES:
-            for gamma in GAMMAS:
-                streams = amplitude * rng.uniform(-1.0, 1.0, (args.actions, 100))
-                n_inputs += streams.size
-                preds = {e: SVRPredictor(engine=e, features=features, gamma=gamma) for e in totals}
-                for p in preds.values():  # compile / load the caches
-                    run_action(p, streams[0], -1)
-                    run_action(p, streams[0], 0)
-                for psis in streams:
-                    for e, p in preds.items():
-                        for k, (x, mi) in enumerate(((psis, -1), (psis, 0), (psis[:0], -1))):
-                            t0 = time.perf_counter()
-                            run_action(p, x, mi)
-                            totals[e][k] += time.perf_counter() - t0
-                iters += fast_iterations(features, gamma, streams)
+    for _, features, gamma, streams in mix(rng, args.actions):
+        n_inputs += streams.size
+        preds = {e: SVRPredictor(engine=e, features=features, gamma=gamma) for e in totals}
+        for p in preds.values():  # compile / load the caches
+            run_action(p, streams[0], -1)
+            run_action(p, streams[0], 0)
+        for psis in streams:
+            for e, p in preds.items():
+                for k, (x, mi) in enumerate(((psis, -1), (psis, 0), (psis[:0], -1))):
+                    t0 = time.perf_counter()
+                    run_action(p, x, mi)
+                    totals[e][k] += time.perf_counter() - t0
+        iters += fast_iterations(features, gamma, streams)
     print(f"{n_inputs} inputs per engine, 12 configurations\n")
     print(
         "| engine | us/input | solver | kernel, gamma rule, forecast, bookkeeping | Python calls |"

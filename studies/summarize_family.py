@@ -47,6 +47,11 @@ ARMS = ("baseline", "eps-0.1", "reset-q", "never-wall")
 RECONVERGED = 30.0  # mean actions per trial over trials 701-800, pre-registered
 
 
+def _windows(actions: Any) -> tuple[float, float]:
+    """W1 and W2: mean actions per trial over trials 301-400 and 701-800 (pre-registered)."""
+    return float(actions[300:400].mean()), float(actions[700:800].mean())
+
+
 def _load(folder: Path) -> Any | None:
     if not (folder / "summary.json").exists():
         return None
@@ -71,7 +76,7 @@ def partial_rows(folder: Path) -> list[list[Any]]:
     for path in sorted((folder / "units").glob("*.npz")):
         result, _header = read_unit(path)
         acts = result.tables["trials"]["actions"]
-        w1, w2 = float(acts[300:400].mean()), float(acts[700:800].mean())
+        w1, w2 = _windows(acts)
         rows.append(
             [folder.name, result.method, result.seed, f"{w1:.1f}", f"{w2:.1f}", int(acts.sum())]
         )
@@ -126,7 +131,7 @@ def _runs(result: Any) -> dict[tuple[str, int], dict[str, float]]:
         for seed in base.seed_list:
             sel = (trials["method"] == method) & (trials["seed"] == seed)
             acts = trials["actions"][sel][np.argsort(trials["trial"][sel])]
-            w2 = float(acts[700:800].mean())
+            _, w2 = _windows(acts)
             s = (snaps["method"] == method) & (snaps["seed"] == seed) & (snaps["trial"] > 401)
             visits = snaps["visits"][s]
             in_room = np.isin(snaps["state"][s], list(room))
@@ -199,7 +204,8 @@ def exact_section(out: Path) -> list[str]:
         cells: list[Any] = [res_e.method, res_e.seed]
         for res in (res_f, res_e):
             acts = res.tables["trials"]["actions"]
-            cells += [f"{acts[300:400].mean():.1f} / {acts[700:800].mean():.1f}", int(acts.sum())]
+            w1, w2 = _windows(acts)
+            cells += [f"{w1:.1f} / {w2:.1f}", int(acts.sum())]
         rows.append(cells)
     header = ["method", "seed", "fast: W1 / W2", "total, fast", "exact: W1 / W2", "total, exact"]
     claims = {"fast": _claims(fast), "exact": _claims(exact)}

@@ -15,28 +15,15 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from fractions import Fraction
 
 import numpy as np
+
+from sgeval.predictors._numba.numerics import dot_form
 
 __all__ = ["FORMS", "ddot_form"]
 
 FORMS = ("fused", "plain", "other")
 """The values of :func:`ddot_form`."""
-
-
-def _fused(a: np.ndarray, b: np.ndarray) -> float:
-    s = 0.0
-    for x, y in zip(a.tolist(), b.tolist(), strict=True):
-        s = float(Fraction(x) * Fraction(y) + Fraction(s))  # fma: one rounding
-    return s
-
-
-def _plain(a: np.ndarray, b: np.ndarray) -> float:
-    s = 0.0
-    for x, y in zip(a.tolist(), b.tolist(), strict=True):
-        s = s + x * y
-    return s
 
 
 def _probe_vectors() -> list[tuple[np.ndarray, np.ndarray]]:
@@ -57,8 +44,8 @@ def classify(ddot: Callable[[np.ndarray, np.ndarray], float]) -> str:
     else ``"other"`` (a BLAS that orders or blocks short sums differently)."""
     cases = _probe_vectors()
     got = [float(ddot(a, b)) for a, b in cases]
-    for name, form in (("fused", _fused), ("plain", _plain)):
-        if all(g == form(a, b) for g, (a, b) in zip(got, cases, strict=True)):
+    for name, fused in (("fused", True), ("plain", False)):  # the engine's own two forms
+        if all(g == dot_form(a, b, fused) for g, (a, b) in zip(got, cases, strict=True)):
             return name
     return "other"
 

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, dot_plain, exp_fast, float_to_bits
+from sgeval.predictors._numba.numerics import dot_form, exp_fast, float_to_bits
 from sgeval.predictors._numba.smo import (
     FREE,
     LOWER,
@@ -156,8 +156,7 @@ def predict(
         if math.fabs(a) > 0.0:
             for j in range(d):
                 diff[j] = q[j] - PX[c, j]
-            sq = dot_fma(diff, diff) if fused else dot_plain(diff, diff, d)
-            total += a * math.exp(-gamma * sq)
+            total += a * math.exp(-gamma * dot_form(diff, diff, fused))
     return total - rho
 
 

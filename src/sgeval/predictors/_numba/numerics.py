@@ -35,6 +35,7 @@ from numba.extending import intrinsic
 __all__ = [
     "NO_NAN",
     "dot_fma",
+    "dot_form",
     "dot_plain",
     "exp_fast",
     "exp_fast_array",
@@ -214,6 +215,13 @@ def dot_plain(a: Any, b: Any, n: int) -> float:
     for i in range(n):
         s += a[i] * b[i]
     return s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def dot_form(a: Any, b: Any, fused: bool) -> float:
+    """:func:`dot_fma` if ``fused``, else :func:`dot_plain` (the two ways a BLAS forms a
+    short dot product: :mod:`sgeval.predictors.blas`)."""
+    return dot_fma(a, b) if fused else dot_plain(a, b, a.shape[0])
 
 
 NO_NAN = frozenset({"nnan", "nsz"})

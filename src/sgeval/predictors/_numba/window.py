@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from sgeval.predictors._numba.numerics import dot_fma, dot_plain, fma, np_mean, np_var
+from sgeval.predictors._numba.numerics import dot_form, fma, np_mean, np_var
 
 __all__ = [
     "F_FORECAST",
@@ -323,7 +323,7 @@ def push(st: State, pr: Params, psi: float) -> None:
             an[s] = 0.0
         store_pair(PX, Py, s, hist, ints, psi, pr.time_features, pr.window)
         xs = PX[s]
-        xsq[s] = dot_fma(xs, xs) if pr.dot_fused else dot_plain(xs, xs, xs.shape[0])
+        xsq[s] = dot_form(xs, xs, pr.dot_fused)
         # libsvm's training distance: (|x_i|^2 + |x_j|^2) - 2 x_i.x_j (symmetric); the
         # dot products are dot_fma's (or dot_plain's), accumulated feature by feature
         # over the whole row (the same operations in the same order) so that the row
