@@ -8,6 +8,7 @@ import io
 import json
 import logging
 import os
+import platform
 import shutil
 import signal
 import subprocess
@@ -23,6 +24,7 @@ from _support.procs import alive, children
 from sgeval.cli import main
 from sgeval.errors import ConfigError
 from sgeval.paper import load_experiment, run_experiment
+from sgeval.runs.provenance import cpu_model
 
 CFG = tiny9(seeds=1)  # 3 units (one per method), well under a second each
 
@@ -212,6 +214,19 @@ def test_config_json_records_provenance(reference: Path) -> None:
     assert cfg["versions"]["blas_ddot"] in ("fused", "plain", "other")
     session = cfg["sessions"][-1]
     assert session["ended_at"] >= session["started_at"] and session["wall_time_s"] >= 0
+    assert session["cpu"] == cpu_model() and session["platform"] == platform.platform()
+
+
+def test_cpu_model_reads_proc_cpuinfo() -> None:
+    proc = Path("/proc/cpuinfo")
+    if not proc.exists():
+        pytest.skip("no /proc/cpuinfo")
+    names = [
+        line.partition(":")[2].strip()
+        for line in proc.read_text(errors="replace").splitlines()
+        if line.partition(":")[0].strip() == "model name"
+    ]
+    assert cpu_model() == (names[0] if names and names[0] else (platform.processor() or None))
 
 
 def _set_last_code(out: Path, **code: object) -> None:
@@ -242,15 +257,18 @@ def test_report_provenance_lists_every_session(reference: Path, tmp_path: Path) 
     run_experiment(CFG, out, progress=False, allow_code_change=True)
     path = out / "config.json"
     cfg = json.loads(path.read_text())
-    cfg["sessions"].insert(0, {"started_at": "2026-01-01T00:00:00Z", "code": {"commit": "a" * 40}})
+    cfg["sessions"].insert(
+        0, {"started_at": "2026-01-01T00:00:00Z", "code": {"commit": "a" * 40}, "cpu": "Chip X"}
+    )
     path.write_text(json.dumps(cfg))  # a first session that was killed: no end recorded
     lines = provenance_lines(out)
     bullets = [line for line in lines if line.startswith("- ")]
     assert len(bullets) == len(cfg["sessions"]) == 3
     assert (
-        bullets[0] == "- 2026-01-01T00:00:00Z, commit aaaaaaa: did not finish (stopped or killed)"
+        bullets[0]
+        == "- 2026-01-01T00:00:00Z, commit aaaaaaa on Chip X: did not finish (stopped or killed)"
     )
-    assert "commit 0000000+dirty: " in bullets[1]
+    assert f"commit 0000000+dirty on {cpu_model()}: " in bullets[1]
     assert bullets[2].endswith(
         "0 unit(s) run in " + f"{cfg['sessions'][2]['wall_time_s']:,.1f} s; "
         "resumed under changed code (--allow-code-change)"

@@ -24,7 +24,14 @@ from sgeval.errors import ConfigError
 from sgeval.predictors.blas import ddot_form
 from sgeval.runs.store import UNIT_FORMAT, atomic_write, json_bytes, read_config_json
 
-__all__ = ["code_state", "finish_session", "package_versions", "prepare_folder", "utc_now"]
+__all__ = [
+    "code_state",
+    "cpu_model",
+    "finish_session",
+    "package_versions",
+    "prepare_folder",
+    "utc_now",
+]
 
 _PACKAGES = (
     "numpy",
@@ -88,6 +95,23 @@ def code_state() -> dict[str, Any]:
     }
 
 
+@functools.lru_cache(maxsize=1)
+def cpu_model() -> str | None:
+    """The processor's name (Linux: the first ``model name`` of ``/proc/cpuinfo``; elsewhere
+    :func:`platform.processor`), None when unknown.  Recorded per session because the
+    last bits of some results depend on the CPU (``docs/performance.md``, "A new
+    machine"), so a folder whose units ran on two machines says which sessions ran where."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                key, sep, value = line.partition(":")
+                if sep and key.strip() == "model name" and value.strip():
+                    return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or None
+
+
 def utc_now() -> str:
     """The current UTC time, ISO 8601 to the second."""
     return dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
@@ -127,6 +151,8 @@ def _session(allow_code_change: bool) -> dict[str, Any]:
         "argv": list(sys.argv),
         "code": code_state(),
         "cpu_count": os.cpu_count(),
+        "cpu": cpu_model(),
+        "platform": platform.platform(),
         "usable_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
         "allow_code_change": allow_code_change,
     }

@@ -94,8 +94,9 @@ def _recorded_header(out_dir: Path) -> dict[str, Any] | None:
 def provenance_lines(out_dir: Path) -> list[str]:
     """The package versions, the commit and the sessions a run folder's ``config.json``
     records, as Markdown lines (none when the folder has no readable ``config.json``): one
-    bullet per session with its start, commit (``+dirty``), units run and wall time where
-    it finished, and whether it was allowed to resume under changed code.  Entries of the
+    bullet per session with its start, commit (``+dirty``), the CPU where recorded, units
+    run and wall time where it finished, and whether it was allowed to resume under
+    changed code.  Entries of the
     wrong type are left out rather than raised on: a report describes what is recorded."""
     data = _recorded_header(out_dir)
     if data is None:
@@ -121,7 +122,8 @@ def provenance_lines(out_dir: Path) -> list[str]:
             if s.get("allow_code_change")
             else ""
         )
-        lines.append(f"- {s.get('started_at', '?')}, commit {commit}: {end}{flag}")
+        cpu = f" on {s['cpu']}" if isinstance(s.get("cpu"), str) and s["cpu"] else ""
+        lines.append(f"- {s.get('started_at', '?')}, commit {commit}{cpu}: {end}{flag}")
     return lines
 
 
