@@ -2,8 +2,8 @@
 
     python studies/summarize_family.py [OUT]        (default OUT=studies/table9_family)
 
-Prints Markdown: per reading, the claim tests on every finished layout and how many
-layouts each claim holds on; the counterfactual arms against their baselines with the
+Prints Markdown: per reading, the claim tests on every finished layout, how many
+layouts each claim holds on and the verdict of the pre-registered rule; the counterfactual arms against their baselines with the
 pre-registered verdict rule; the start-room share of visits after the switch (M1); the
 exact-engine check. Folders whose units are not all finished are listed as pending.
 """
@@ -45,6 +45,26 @@ LAYOUTS = (
 )
 ARMS = ("baseline", "eps-0.1", "reset-q", "never-wall")
 RECONVERGED = 30.0  # mean actions per trial over trials 701-800, pre-registered
+VERDICT_CLAIMS = ("C1", "C2", "C3")  # the claims the verdict rule decides (C2a/C2b explain C2)
+
+
+def verdict(claims: dict[str, Any], pending: list[str]) -> dict[str, str]:
+    """The pre-registered verdict rule (docs/reproduction.md, "Verdict rule") per claim:
+    *reproduced* if it holds on at least 9 of the 11 layouts and on ``default``; *not
+    reproduced* if on at most 2; *layout-dependent* otherwise (the layouts named);
+    *pending* while a layout is unfinished."""
+    out = {}
+    for k in VERDICT_CLAIMS:
+        holds = [lay for lay in LAYOUTS if lay in claims and claims[lay][k] is True]
+        if pending:
+            out[k] = f"pending ({len(holds)} of {len(claims)} finished layouts so far)"
+        elif len(holds) >= 9 and "default" in holds:
+            out[k] = f"reproduced ({len(holds)} of {len(LAYOUTS)})"
+        elif len(holds) <= 2:
+            out[k] = f"not reproduced ({len(holds)} of {len(LAYOUTS)})"
+        else:
+            out[k] = f"layout-dependent ({len(holds)} of {len(LAYOUTS)}: {', '.join(holds)})"
+    return out
 
 
 def _windows(actions: Any) -> tuple[float, float]:
@@ -98,6 +118,9 @@ def family_section(out: Path) -> list[str]:
         if claims:
             lines += [claims_markdown(claims).replace("option sets", "layouts"), ""]
         lines += [f"Pending layouts: {', '.join(pending) or 'none'}.", ""]
+        rule = verdict(claims, pending)
+        lines += ["Verdicts under the pre-registered rule:", ""]
+        lines += [f"- {k}: {v}" for k, v in rule.items()] + [""]
         partial = [r for lay in pending for r in partial_rows(out / "family" / reading / lay)]
         if partial:
             header = ["layout", "method", "seed", "W1 (301-400)", "W2 (701-800)", "total"]

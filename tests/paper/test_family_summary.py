@@ -1,0 +1,63 @@
+"""The pre-registered verdict rule of the family study's summary (studies/summarize_family.py;
+docs/reproduction.md, "Verdict rule"), on hand-made claim tests."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "studies" / "summarize_family.py"
+
+
+@pytest.fixture(scope="module")
+def summary() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("summarize_family", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _claims(summary: ModuleType, holds: dict[str, set[str]]) -> dict[str, Any]:
+    """Claim tests for all 11 layouts: claim ``k`` holds exactly on ``holds[k]``."""
+    return {
+        lay: {k: lay in holds.get(k, set()) for k in ("C1", "C2", "C3")} for lay in summary.LAYOUTS
+    }
+
+
+def test_the_rule_on_its_boundaries(summary: ModuleType) -> None:
+    layouts = list(summary.LAYOUTS)
+    assert len(layouts) == 11 and layouts[0] == "default"
+    nine_with_default = set(layouts[:9])
+    nine_without = set(layouts[1:10])
+    rule = summary.verdict(
+        _claims(summary, {"C1": nine_with_default, "C2": nine_without, "C3": set(layouts[:2])}),
+        [],
+    )
+    assert rule["C1"] == "reproduced (9 of 11)"
+    assert rule["C2"].startswith("layout-dependent (9 of 11: variant-never-wall, ")
+    assert rule["C3"] == "not reproduced (2 of 11)"
+    rule = summary.verdict(
+        _claims(summary, {"C1": set(layouts), "C2": set(layouts[:3]), "C3": set(layouts[:8])}), []
+    )
+    assert rule["C1"] == "reproduced (11 of 11)"
+    assert (
+        rule["C2"]
+        == "layout-dependent (3 of 11: default, variant-never-wall, variant-corridor-start)"
+    )
+    assert rule["C3"].startswith("layout-dependent (8 of 11: ")
+
+
+def test_no_verdict_while_a_layout_is_pending(summary: ModuleType) -> None:
+    claims = _claims(summary, {"C1": set(summary.LAYOUTS)})
+    del claims["seed-7"]
+    rule = summary.verdict(claims, ["seed-7"])
+    assert rule == {
+        "C1": "pending (10 of 10 finished layouts so far)",
+        "C2": "pending (0 of 10 finished layouts so far)",
+        "C3": "pending (0 of 10 finished layouts so far)",
+    }
