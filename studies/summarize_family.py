@@ -3,8 +3,8 @@
     python studies/summarize_family.py [OUT]        (default OUT=studies/table9_family)
 
 Prints Markdown: per reading, the claim tests on every finished layout, how many
-layouts each claim holds on and the verdict of the pre-registered rule; the counterfactual arms against their baselines with the
-pre-registered verdict rule; the start-room share of visits after the switch (M1); the
+layouts each claim holds on and the verdict of the pre-registered rule; the
+counterfactual arms against their baselines with their pre-registered rule; the start-room share of visits after the switch (M1); the
 exact-engine check. Folders whose units are not all finished are listed as pending.
 """
 
