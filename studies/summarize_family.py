@@ -4,8 +4,9 @@
 
 Prints Markdown: per reading, the claim tests on every finished layout, how many
 layouts each claim holds on and the verdict of the pre-registered rule; the
-counterfactual arms against their baselines with their pre-registered rule; the start-room share of visits after the switch (M1); the
-exact-engine check. Folders whose units are not all finished are listed as pending.
+counterfactual arms against their baselines with their pre-registered rule; the
+start-room share of visits after the switch (M1); the exact-engine check; the wall time
+of each step. Folders whose units are not all finished are listed as pending.
 """
 
 from __future__ import annotations
@@ -245,10 +246,68 @@ def exact_section(out: Path) -> list[str]:
     ]
 
 
+def _unit_walls(folders: list[Path]) -> list[float]:
+    """The wall time each finished unit of ``folders`` recorded (``meta["wall_s"]``)."""
+    walls = []
+    for folder in folders:
+        for path in sorted((folder / "units").glob("*.npz")):
+            _result, header = read_unit(path)
+            wall = header.get("meta", {}).get("wall_s")
+            if isinstance(wall, int | float):
+                walls.append(float(wall))
+    return walls
+
+
+def wall_section(out: Path) -> list[str]:
+    """Per step of the study: units finished, the sum of their wall times (each unit runs
+    on one core, so the sum is core-hours) and the median and longest unit."""
+    steps = [
+        (f"family, `{reading}`", sorted((out / "family" / reading).glob("*/")))
+        for reading in READINGS
+    ]
+    steps += [
+        ("counterfactual arms", sorted((out / "counterfactual").glob("*/*/"))),
+        ("exact-engine check", [out / "exact-check"]),
+    ]
+    rows = []
+    for label, folders in steps:
+        walls = _unit_walls(folders)
+        if walls:
+            rows.append(
+                [
+                    label,
+                    len(walls),
+                    f"{sum(walls) / 3600:.1f}",
+                    f"{len(walls) * float(np.median(walls)) / 3600:.1f}",
+                    f"{float(np.median(walls)) / 60:.1f}",
+                    f"{max(walls) / 60:.1f}",
+                ]
+            )
+    header = [
+        "step",
+        "units finished",
+        "core-hours",
+        "units x median, core-hours",
+        "median unit, min",
+        "longest unit, min",
+    ]
+    return [
+        "## Wall time",
+        "",
+        "Each unit's own wall time (`meta.wall_s` of its unit file: from its start to its",
+        "file written, on one core). A unit paused by SIGSTOP counts the pause, so the sum",
+        "overstates the work; units x median does not.",
+        "",
+        markdown_table(header, rows) if rows else "No unit finished.",
+        "",
+    ]
+
+
 def main(argv: list[str]) -> int:
     out = Path(argv[1]) if len(argv) > 1 else Path("studies/table9_family")
     lines = [f"# Table 9 family study ({out})", ""]
     lines += family_section(out) + counterfactual_section(out) + exact_section(out)
+    lines += wall_section(out)
     lines += [f"Claims: {', '.join(CLAIMS)} (see docs/reproduction.md)."]
     print("\n".join(lines))
     return 0
