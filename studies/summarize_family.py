@@ -53,12 +53,19 @@ def verdict(claims: dict[str, Any], pending: list[str]) -> dict[str, str]:
     """The pre-registered verdict rule (docs/reproduction.md, "Verdict rule") per claim:
     *reproduced* if it holds on at least 9 of the 11 layouts and on ``default``; *not
     reproduced* if on at most 2; *layout-dependent* otherwise (the layouts named);
-    *pending* while a layout is unfinished."""
+    *pending* while a layout is unfinished, saying so where the pending layouts can no
+    longer change the verdict."""
     out = {}
     for k in VERDICT_CLAIMS:
         holds = [lay for lay in LAYOUTS if lay in claims and claims[lay][k] is True]
         if pending:
-            out[k] = f"pending ({len(holds)} of {len(claims)} finished layouts so far)"
+            out[k] = f"pending ({len(holds)} of {len(claims)} finished layouts so far"
+            if len(holds) >= 9 and "default" in holds:
+                out[k] += f"; reproduced whatever the {len(pending)} pending give)"
+            elif len(holds) + len(pending) <= 2:
+                out[k] += f"; not reproduced whatever the {len(pending)} pending give)"
+            else:
+                out[k] += ")"
         elif len(holds) >= 9 and "default" in holds:
             out[k] = f"reproduced ({len(holds)} of {len(LAYOUTS)})"
         elif len(holds) <= 2:

@@ -56,8 +56,26 @@ def test_no_verdict_while_a_layout_is_pending(summary: ModuleType) -> None:
     claims = _claims(summary, {"C1": set(summary.LAYOUTS)})
     del claims["seed-7"]
     rule = summary.verdict(claims, ["seed-7"])
+    decided = "whatever the 1 pending give)"
     assert rule == {
-        "C1": "pending (10 of 10 finished layouts so far)",
-        "C2": "pending (0 of 10 finished layouts so far)",
-        "C3": "pending (0 of 10 finished layouts so far)",
+        "C1": f"pending (10 of 10 finished layouts so far; reproduced {decided}",
+        "C2": f"pending (0 of 10 finished layouts so far; not reproduced {decided}",
+        "C3": f"pending (0 of 10 finished layouts so far; not reproduced {decided}",
     }
+
+
+def test_a_pending_verdict_says_when_it_is_already_decided(summary: ModuleType) -> None:
+    layouts = list(summary.LAYOUTS)
+    claims = _claims(summary, {"C1": set(layouts[:9]), "C3": {"seed-0"}})
+    for lay in layouts[9:]:
+        del claims[lay]
+    rule = summary.verdict(claims, layouts[9:])
+    assert (
+        rule["C1"]
+        == "pending (9 of 9 finished layouts so far; reproduced whatever the 2 pending give)"
+    )
+    assert (
+        rule["C2"]
+        == "pending (0 of 9 finished layouts so far; not reproduced whatever the 2 pending give)"
+    )
+    assert rule["C3"] == "pending (1 of 9 finished layouts so far)"
