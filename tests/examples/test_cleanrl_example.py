@@ -2,25 +2,20 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 from types import ModuleType
 
 import pytest
 
+from _support.scripts import load_script
+
 pytest.importorskip("torch")
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "cleanrl_ppo_intrinsic.py"
 TINY = ["--total-timesteps", "128", "--num-envs", "2", "--num-steps", "32", "--update-epochs", "1"]
 
 
 def load_example() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("cleanrl_ppo_intrinsic", EXAMPLE)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("examples/cleanrl_ppo_intrinsic.py")
 
 
 @pytest.mark.parametrize("intrinsic", ["none", "count", "icm", "rnd", "sge"])

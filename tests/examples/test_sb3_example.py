@@ -2,24 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-pytest.importorskip("stable_baselines3")
+from _support.scripts import load_script
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "sb3_sge.py"
+pytest.importorskip("stable_baselines3")
 
 
 def load_example() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("sb3_sge_example", EXAMPLE)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("examples/sb3_sge.py")
 
 
 def test_sb3_example_runs_and_logs_curiosity_and_fear(capsys: pytest.CaptureFixture[str]) -> None:

@@ -3,23 +3,17 @@ docs/reproduction.md, "Verdict rule"), on hand-made claim tests."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "studies" / "summarize_family.py"
+from _support.scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def summary() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("summarize_family", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("studies/summarize_family.py")
 
 
 def _claims(summary: ModuleType, holds: dict[str, set[str]]) -> dict[str, Any]:
