@@ -58,18 +58,19 @@ def verdict(claims: dict[str, Any], pending: list[str]) -> dict[str, str]:
     out = {}
     for k in VERDICT_CLAIMS:
         holds = [lay for lay in LAYOUTS if lay in claims and claims[lay][k] is True]
+        # decided once no pending layout can change it (with none pending: the rule itself)
+        if len(holds) >= 9 and "default" in holds:
+            decided: str | None = "reproduced"
+        elif len(holds) + len(pending) <= 2:
+            decided = "not reproduced"
+        else:
+            decided = None
         if pending:
-            out[k] = f"pending ({len(holds)} of {len(claims)} finished layouts so far"
-            if len(holds) >= 9 and "default" in holds:
-                out[k] += f"; reproduced whatever the {len(pending)} pending give)"
-            elif len(holds) + len(pending) <= 2:
-                out[k] += f"; not reproduced whatever the {len(pending)} pending give)"
-            else:
-                out[k] += ")"
-        elif len(holds) >= 9 and "default" in holds:
-            out[k] = f"reproduced ({len(holds)} of {len(LAYOUTS)})"
-        elif len(holds) <= 2:
-            out[k] = f"not reproduced ({len(holds)} of {len(LAYOUTS)})"
+            so_far = f"pending ({len(holds)} of {len(claims)} finished layouts so far"
+            tail = f"; {decided} whatever the {len(pending)} pending give)" if decided else ")"
+            out[k] = so_far + tail
+        elif decided:
+            out[k] = f"{decided} ({len(holds)} of {len(LAYOUTS)})"
         else:
             out[k] = f"layout-dependent ({len(holds)} of {len(LAYOUTS)}: {', '.join(holds)})"
     return out

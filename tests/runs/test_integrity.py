@@ -217,16 +217,21 @@ def test_config_json_records_provenance(reference: Path) -> None:
     assert session["cpu"] == cpu_model() and session["platform"] == platform.platform()
 
 
-def test_cpu_model_reads_proc_cpuinfo() -> None:
-    proc = Path("/proc/cpuinfo")
-    if not proc.exists():
-        pytest.skip("no /proc/cpuinfo")
-    names = [
-        line.partition(":")[2].strip()
-        for line in proc.read_text(errors="replace").splitlines()
-        if line.partition(":")[0].strip() == "model name"
-    ]
-    assert cpu_model() == (names[0] if names and names[0] else (platform.processor() or None))
+def test_cpu_model_reads_the_first_model_name(tmp_path: Path) -> None:
+    info = tmp_path / "cpuinfo"
+    info.write_text(
+        "processor\t: 0\nvendor_id\t: X\nmodel name\t: Chip X 3000\n\n"
+        "processor\t: 1\nmodel name\t: Chip Y\n"
+    )
+    assert cpu_model(info) == "Chip X 3000"
+
+
+def test_cpu_model_without_a_model_name_falls_back(tmp_path: Path) -> None:
+    fallback = platform.processor() or None
+    blank = tmp_path / "blank"
+    blank.write_text("processor\t: 0\nmodel name\t:   \n")
+    assert cpu_model(blank) == fallback
+    assert cpu_model(tmp_path / "missing") == fallback
 
 
 def _set_last_code(out: Path, **code: object) -> None:

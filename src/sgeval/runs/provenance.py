@@ -95,14 +95,15 @@ def code_state() -> dict[str, Any]:
     }
 
 
-@functools.lru_cache(maxsize=1)
-def cpu_model() -> str | None:
-    """The processor's name (Linux: the first ``model name`` of ``/proc/cpuinfo``; elsewhere
-    :func:`platform.processor`), None when unknown.  Recorded per session because the
-    last bits of some results depend on the CPU (``docs/performance.md``, "A new
-    machine"), so a folder whose units ran on two machines says which sessions ran where."""
+@functools.lru_cache(maxsize=4)
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
+    """The processor's name: the first ``model name`` of ``cpuinfo`` (Linux's
+    ``/proc/cpuinfo``), else :func:`platform.processor`, None when neither names one.
+    Recorded per session because the last bits of some results depend on the CPU
+    (``docs/performance.md``, "A new machine"), so a folder whose units ran on two
+    machines says which sessions ran where."""
     try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+        with open(cpuinfo, encoding="utf-8", errors="replace") as f:
             for line in f:
                 key, sep, value = line.partition(":")
                 if sep and key.strip() == "model name" and value.strip():

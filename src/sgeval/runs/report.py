@@ -96,8 +96,8 @@ def provenance_lines(out_dir: Path) -> list[str]:
     records, as Markdown lines (none when the folder has no readable ``config.json``): one
     bullet per session with its start, commit (``+dirty``), the CPU where recorded, units
     run and wall time where it finished, and whether it was allowed to resume under
-    changed code.  Entries of the
-    wrong type are left out rather than raised on: a report describes what is recorded."""
+    changed code.  Entries of the wrong type are left out rather than raised on: a report
+    describes what is recorded."""
     data = _recorded_header(out_dir)
     if data is None:
         return []
