@@ -112,17 +112,24 @@ def partial_rows(folder: Path) -> list[list[Any]]:
     return rows
 
 
+def reading_claims(out: Path, reading: str) -> tuple[dict[str, Any], list[str]]:
+    """The claim tests of every finished layout of one reading (by layout), and the
+    layouts not finished yet."""
+    claims: dict[str, Any] = {}
+    pending = []
+    for layout in LAYOUTS:
+        result = _load(out / "family" / reading / layout)
+        if result is None:
+            pending.append(layout)
+        else:
+            claims[layout] = _claims(result)
+    return claims, pending
+
+
 def family_section(out: Path) -> list[str]:
     lines = ["## The family: claim tests per layout", ""]
     for reading in READINGS:
-        claims: dict[str, Any] = {}
-        pending = []
-        for layout in LAYOUTS:
-            result = _load(out / "family" / reading / layout)
-            if result is None:
-                pending.append(layout)
-            else:
-                claims[layout] = _claims(result)
+        claims, pending = reading_claims(out, reading)
         lines += [f"### Reading `{reading}`", ""]
         if claims:
             lines += [claims_markdown(claims).replace("option sets", "layouts"), ""]
