@@ -288,13 +288,14 @@ def wall_section(out: Path) -> list[str]:
     for label, folders in steps:
         walls = _unit_walls(folders)
         if walls:
+            median = float(np.median(walls))
             rows.append(
                 [
                     label,
                     len(walls),
                     f"{sum(walls) / 3600:.1f}",
-                    f"{len(walls) * float(np.median(walls)) / 3600:.1f}",
-                    f"{float(np.median(walls)) / 60:.1f}",
+                    f"{len(walls) * median / 3600:.1f}",
+                    f"{median / 60:.1f}",
                     f"{max(walls) / 60:.1f}",
                 ]
             )

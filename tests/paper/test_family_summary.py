@@ -79,7 +79,6 @@ def test_a_pending_verdict_says_when_it_is_already_decided(summary: ModuleType) 
 # -- the committed study against docs/reproduction.md ---------------------------------------
 
 STUDY = REPO / "studies" / "table9_family"
-READINGS = ("A14-per-action", "A12-weight-0.5", "literal")
 DOC_CLAIMS = ("C1", "C2a", "C2b", "C2", "C3")  # the yes/no columns of the doc's table
 
 
@@ -89,21 +88,22 @@ def _doc_name(reading: str) -> str:
     return reading if reading == "literal" else reading.replace("-", "=", 1)
 
 
-def _doc_rows() -> dict[tuple[str, str], list[str]]:
-    """The family table of docs/reproduction.md: (reading, layout) -> its cells."""
+def _doc_rows(readings: tuple[str, ...]) -> dict[tuple[str, str], list[str]]:
+    """The family table of docs/reproduction.md: (reading as the doc writes it, layout) ->
+    its cells, for the study's ``readings``."""
     rows = {}
-    readings = {_doc_name(r) for r in READINGS}
+    names = {_doc_name(r) for r in readings}
     for line in (REPO / "docs" / "reproduction.md").read_text().splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) == 13 and cells[0] in readings:
+        if len(cells) == 13 and cells[0] in names:
             rows[cells[0], cells[1]] = cells
     return rows
 
 
 @pytest.fixture(scope="module")
 def committed(summary: ModuleType) -> dict[str, tuple[dict[str, Any], list[str]]]:
-    assert summary.READINGS == READINGS
-    return {r: summary.reading_claims(STUDY, r) for r in READINGS}
+    """The claim tests of the committed study, by reading in the summary's order."""
+    return {r: summary.reading_claims(STUDY, r) for r in summary.READINGS}
 
 
 def test_the_committed_study_is_complete(
@@ -119,8 +119,8 @@ def test_the_docs_table_is_the_committed_study(
 ) -> None:
     """Every claim-test cell of the family table in docs/reproduction.md is what the
     committed unit files give, and the table has a row for every layout of every reading."""
-    rows = _doc_rows()
-    assert len(rows) == len(READINGS) * len(summary.LAYOUTS)
+    rows = _doc_rows(summary.READINGS)
+    assert len(rows) == len(summary.READINGS) * len(summary.LAYOUTS)
     for reading, (claims, _pending) in committed.items():
         for layout, tests in claims.items():
             cells = rows[_doc_name(reading), layout]
@@ -147,7 +147,7 @@ def test_the_docs_verdicts_are_the_rule_on_the_committed_study(
     for line in lines:
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         claim = cells[0][:2]
-        for reading, cell in zip(READINGS, cells[1:], strict=True):
+        for reading, cell in zip(summary.READINGS, cells[1:], strict=True):
             word, count = summary.verdict(*committed[reading])[claim].split(" (")
             n = count.split(" of ")[0]
             assert cell.startswith(f"**{word}** ({n} of 11"), (claim, reading, cell)
