@@ -4,6 +4,9 @@ Importing the package registers the Gymnasium environments
 (``sgeval/VibrationCorridor-v0``, ``sgeval/VibrationGrid-v0``, ``sgeval/NoisyTVGrid-v0``).
 """
 
+# First: importing it installs the numba cache locator, which has to be in place before
+# any compiled function is decorated (sgeval._numba_cache).
+from sgeval import _numba_cache  # noqa: F401
 from sgeval.errors import ConfigError, InputError, LifecycleError, PredictorError, SGEvalError
 from sgeval.evaluators import (
     REGISTER,

@@ -1,0 +1,116 @@
+"""The numba cache notices edits of the modules a compiled function calls into.
+
+numba keys a cached function on its own file only, so a function that calls into an
+edited module ran its stale machine code (``sgeval._numba_cache``).  These tests build a
+two-module package in a temporary folder, compile and cache ``a.f`` (which calls
+``b.g``), edit ``b`` alone, and run ``a.f`` again in a new process.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from sgeval import _numba_cache
+from sgeval.predictors._numba import engine, warm
+
+_A = """
+from numba import njit
+
+from {pkg}.b import g
+
+
+@njit(cache=True)
+def f(x):
+    return 2 * g(x)
+"""
+
+_B = """
+from numba import njit
+
+
+@njit(cache=True)
+def g(x):
+    return x + {k}
+"""
+
+
+def _package(tmp_path: Path, name: str, hooked: bool) -> Path:
+    pkg = tmp_path / name
+    pkg.mkdir()
+    init = "from pathlib import Path\n"
+    if hooked:
+        init += "from sgeval import _numba_cache\n_numba_cache.install(Path(__file__).parent)\n"
+    (pkg / "__init__.py").write_text(init)
+    (pkg / "a.py").write_text(textwrap.dedent(_A.format(pkg=name)))
+    (pkg / "b.py").write_text(textwrap.dedent(_B.format(k=1)))
+    return pkg
+
+
+def _run_f(tmp_path: Path, name: str) -> int:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+    env["PYTHONPATH"] = str(tmp_path)
+    out = subprocess.run(
+        [sys.executable, "-c", f"from {name}.a import f; print(f(1))"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
+    )
+    return int(out.stdout.strip())
+
+
+@pytest.mark.slow
+def test_edit_of_a_callee_module_recompiles_the_caller(tmp_path: Path) -> None:
+    hooked = _package(tmp_path, "hooked_pkg", hooked=True)
+    plain = _package(tmp_path, "plain_pkg", hooked=False)
+    assert _run_f(tmp_path, "hooked_pkg") == 4
+    assert _run_f(tmp_path, "plain_pkg") == 4
+    assert list((hooked / "__pycache__").glob("a.f-*.nbi")), "f was not cached"
+    for pkg in (hooked, plain):
+        (pkg / "b.py").write_text(textwrap.dedent(_B.format(k=2)))
+    assert _run_f(tmp_path, "hooked_pkg") == 6  # 2 * (1 + 2): the edit reached f
+    stale = _run_f(tmp_path, "plain_pkg")
+    if stale == 6:
+        pytest.skip("this numba tracks edits of other files itself")
+    assert stale == 4  # numba's own locators: f still runs the old g
+
+
+def test_the_package_locator_is_installed_for_the_engines() -> None:
+    assert _numba_cache.installed()
+    for dispatcher in (engine.run, engine.forecast, warm.kernel):
+        locator = dispatcher._cache._impl.locator
+        assert getattr(locator, "package_root", None) == _numba_cache.PACKAGE_ROOT
+        stamp = locator.get_source_stamp()
+        assert stamp[1] == _numba_cache.sources_digest(_numba_cache.PACKAGE_ROOT)
+
+
+def test_sources_digest_covers_every_numba_module_and_only_those(tmp_path: Path) -> None:
+    root = tmp_path / "pkg"
+    (root / "sub").mkdir(parents=True)
+    (root / "x.py").write_text("from numba import njit\n")
+    (root / "sub" / "y.py").write_text("import numba\n")
+    (root / "z.py").write_text("import math\n")
+    first = _numba_cache.sources_digest(root)
+    _numba_cache.sources_digest.cache_clear()
+    (root / "z.py").write_text("import math  # edited\n")
+    assert _numba_cache.sources_digest(root) == first  # no numba in z.py
+    _numba_cache.sources_digest.cache_clear()
+    (root / "sub" / "y.py").write_text("import numba  # edited\n")
+    assert _numba_cache.sources_digest(root) != first
+    _numba_cache.sources_digest.cache_clear()
+
+
+def test_install_is_idempotent() -> None:
+    from numba.core import caching
+
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    before = list(impl._locator_classes)
+    assert _numba_cache.install() is True
+    assert impl._locator_classes == before
