@@ -37,7 +37,7 @@ GAMMAS: tuple[str | float, ...] = ("scale", 0.5)
 def run_action(p: SVRPredictor, psis: np.ndarray, max_iter: int) -> None:
     p.reset()
     out = np.empty(psis.shape[0])
-    engine.run(psis, out, p._st, p._sc, p._pr._replace(max_iter=max_iter))
+    engine.run(psis, out, tuple(p._st), tuple(p._sc), tuple(p._pr._replace(max_iter=max_iter)))
 
 
 def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> list[int]:

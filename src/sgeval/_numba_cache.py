@@ -6,7 +6,7 @@ recognised.  A cached function still holds the machine code of every function it
 inlined or not.  The SVR engines' per-action loop (``predictors._numba.engine.run``) calls
 into five other modules, so an edit of ``warm.py`` alone left the previous solver in
 the cache, and the tests and benchmarks ran the old code without a word
-(docs/performance.md, "A banded Newton start").  The same happens to an editable
+(docs/performance.md, "A stale numba cache").  The same happens to an editable
 install after a ``git pull`` that changes one module.
 
 :func:`install` puts a locator in front of numba's own.  For a function of the given

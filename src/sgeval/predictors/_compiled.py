@@ -20,7 +20,10 @@ __all__ = ["ArrayState", "CompiledLoop", "JitFunctions"]
 
 
 class JitFunctions(NamedTuple):
-    """The numba functions of a compiled predictor, on its arrays ``st`` and settings ``pr``."""
+    """The numba functions of a compiled predictor, on its arrays ``st`` and settings
+    ``pr``: each takes them as its NamedTuples or as plain tuples of their members, which
+    :class:`CompiledLoop` passes (numba types a plain tuple in C, a NamedTuple in Python:
+    about 5 against 12 us per call, docs/performance.md)."""
 
     forecast: Callable[[Any, Any], float]
     """``forecast(st, pr)``: the forecast of the next input."""
@@ -79,10 +82,10 @@ class CompiledLoop(ArrayState):
 
     def predict_next(self) -> float:
         """Forecast the next input from the inputs seen since the last reset."""
-        return float(self._jit.forecast(self._st, self._pr))
+        return float(self._jit.forecast(tuple(self._st), tuple(self._pr)))
 
     def _learn(self, value: float) -> None:
-        self._jit.push(value, self._st, self._pr)
+        self._jit.push(value, tuple(self._st), tuple(self._pr))
 
     def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-        self._jit.run(psis, out, self._st, self._pr)
+        self._jit.run(psis, out, tuple(self._st), tuple(self._pr))

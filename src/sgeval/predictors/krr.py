@@ -130,7 +130,8 @@ class KRRParams(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(psi: float, st: KRRState, pr: KRRParams) -> None:
+def _push(psi: float, state: Any, params: Any) -> None:
+    st, pr = KRRState(*state), KRRParams(*params)  # either form (._numba.window.as_state)
     ints, PX, Py, L, z = st.ints, st.PX, st.Py, st.L, st.z
     if completes_pair(ints, pr.time_features, pr.window):
         npairs = ints[I_NP]
@@ -153,7 +154,8 @@ def _push(psi: float, st: KRRState, pr: KRRParams) -> None:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forecast(st: KRRState, pr: KRRParams) -> float:
+def _forecast(state: Any, params: Any) -> float:
+    st, pr = KRRState(*state), KRRParams(*params)
     npairs = st.ints[I_NP]
     if npairs < pr.min_samples:
         return fallback_mean(st.hist, st.ints)
@@ -166,8 +168,9 @@ def _forecast(st: KRRState, pr: KRRParams) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _run(psis: Any, out: Any, st: KRRState, pr: KRRParams) -> None:
-    st = borrowed(st)  # no reference counting in the loop (._numba.borrow)
+def _run(psis: Any, out: Any, state: Any, params: Any) -> None:
+    st = borrowed(KRRState(*state))  # no reference counting in the loop (._numba.borrow)
+    pr = KRRParams(*params)
     for j in range(psis.shape[0]):
         out[j] = _forecast(st, pr)
         _push(psis[j], st, pr)

@@ -64,7 +64,8 @@ class RLSParams(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(psi: float, st: RLSState, pr: RLSParams) -> None:
+def _push(psi: float, state: Any, params: Any) -> None:
+    st, pr = RLSState(*state), RLSParams(*params)  # either form (._numba.window.as_state)
     ints, w, P, phi, Pphi = st.ints, st.w, st.P, st.phi, st.Pphi
     forgetting = pr.forgetting
     p = w.shape[0]
@@ -89,7 +90,8 @@ def _push(psi: float, st: RLSState, pr: RLSParams) -> None:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forecast(st: RLSState, pr: RLSParams) -> float:
+def _forecast(state: Any, params: Any) -> float:
+    st, pr = RLSState(*state), RLSParams(*params)
     if st.ints[I_NP] == 0:
         return fallback_mean(st.hist, st.ints)
     _regressor(st.hist, st.ints[I_HLEN], st.phi, pr.window, pr.bias)
@@ -97,8 +99,9 @@ def _forecast(st: RLSState, pr: RLSParams) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _run(psis: Any, out: Any, st: RLSState, pr: RLSParams) -> None:
-    st = borrowed(st)  # no reference counting in the loop (._numba.borrow)
+def _run(psis: Any, out: Any, state: Any, params: Any) -> None:
+    st = borrowed(RLSState(*state))  # no reference counting in the loop (._numba.borrow)
+    pr = RLSParams(*params)
     for j in range(psis.shape[0]):
         out[j] = _forecast(st, pr)
         _push(psis[j], st, pr)

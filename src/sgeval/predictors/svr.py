@@ -75,7 +75,6 @@ from sgeval.predictors._numba.window import (
     Params,
     allocate,
     clear,
-    push,
     push_history,
 )
 from sgeval.predictors.base import WindowedPredictor
@@ -173,7 +172,7 @@ class SVRPredictor(ArrayState, WindowedPredictor):
     def reset(self) -> None:
         """Forget every input (called at the start of each action).  In place: the arrays
         are kept, so a reset neither allocates nor needs the GIL."""
-        clear(self._st)
+        clear(tuple(self._st))
 
     # ------------------------------------------------------------------ protocol
 
@@ -181,19 +180,20 @@ class SVRPredictor(ArrayState, WindowedPredictor):
         """Forecast the next input from the inputs seen since the last reset."""
         if self.engine == "sklearn":
             return self._forecast_sklearn()
-        return float(engine.forecast(self._st, self._sc, self._pr))
+        return float(engine.forecast(tuple(self._st), tuple(self._sc), tuple(self._pr)))
 
     def _learn(self, value: float) -> None:
         if self.engine == "sklearn":
-            push_history(self._st, value)
+            push_history(tuple(self._st), value)
         else:
-            push(self._st, self._pr, value)
+            engine.learn(tuple(self._st), tuple(self._pr), value)
 
     def _run(self, psis: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         if self.engine == "sklearn":
             super()._run(psis, out)
         else:
-            engine.run(psis, out, self._st, self._sc, self._pr)
+            # plain tuples: numba types them in C (window.as_state)
+            engine.run(psis, out, tuple(self._st), tuple(self._sc), tuple(self._pr))
 
     # ------------------------------------------------------------------ reference engine
 
@@ -304,8 +304,9 @@ class SVRPredictor(ArrayState, WindowedPredictor):
             # Replay the kept inputs: pairs and squared distances are deterministic
             # functions of them, computed entry by entry as before.
             st.ints[I_N] = n - hist.shape[0]
+            plain, params = tuple(st), tuple(self._pr)
             for value in hist:
-                push(st, self._pr, float(value))
+                engine.learn(plain, params, float(value))
         if warm_state is not None:
             ap, an, fv, f_valid, kernel_gamma = warm_state
             if kernel_gamma is not None:

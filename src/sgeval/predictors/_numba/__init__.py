@@ -13,4 +13,6 @@
 The functions that take a whole state tuple are inlined (``inline="always"``) into
 :func:`.engine.forecast` and :func:`.engine.run`: passing a 15-array tuple to a function
 that is not inlined costs more than many of the loops it runs (docs/performance.md).
+Python calls the entry points with plain tuples of the NamedTuples' members, which
+numba's dispatcher types faster (:func:`.window.as_state`).
 """

@@ -4,9 +4,12 @@
 mean while there are fewer than ``min_samples`` pairs, else a fit on the pairs
 (:func:`.libsvm.fit` for the exact engine, :func:`.warm.fit` for the fast one) evaluated
 at the query point.  :func:`run` is ``out[j] = forecast(); push(psis[j])`` for a whole
-sequence in one compiled call (and without the GIL).  Both work on borrowed views of
-the state (:func:`.borrow.borrowed`), so the compiled code does no reference counting;
-the arithmetic is the same.
+sequence in one compiled call (and without the GIL), and :func:`learn` pushes one input.
+These are what Python calls; each takes the state either as the NamedTuples of
+:mod:`.window` or as plain tuples of their members, which numba types faster
+(:func:`.window.as_state`).  Both work on borrowed views of the state
+(:func:`.borrow.borrowed`), so the compiled code does no reference counting; the
+arithmetic is the same.
 """
 
 from __future__ import annotations
@@ -24,22 +27,34 @@ from sgeval.predictors._numba.window import (
     Params,
     Scratch,
     State,
+    as_params,
+    as_scratch,
+    as_state,
     fallback_mean,
     push,
     query_point,
     scale_gamma,
 )
 
-__all__ = ["forecast", "run"]
+__all__ = ["forecast", "learn", "run"]
 
 
 @njit(cache=True, error_model="numpy")
-def forecast(st: State, sc: Scratch, pr: Params) -> float:
+def forecast(st: Any, sc: Any, pr: Any) -> float:
     """Forecast of the next input (cached until the next :func:`.window.push`).
 
-    ``pr.gamma <= 0`` selects scikit-learn's ``"scale"`` rule.
+    ``pr.gamma <= 0`` selects scikit-learn's ``"scale"`` rule.  ``st``, ``sc`` and
+    ``pr`` are the :class:`.window.State`, :class:`.window.Scratch` and
+    :class:`.window.Params` or plain tuples of their members (:func:`.window.as_state`),
+    as for every entry point here.
     """
-    return _forecast(borrowed(st), borrowed(sc), pr)
+    return _forecast(borrowed(as_state(st)), borrowed(as_scratch(sc)), as_params(pr))
+
+
+@njit(cache=True, error_model="numpy")
+def learn(st: Any, pr: Any, psi: float) -> None:
+    """:func:`.window.push` of one input (the step-by-step path)."""
+    push(as_state(st), as_params(pr), psi)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -66,10 +81,11 @@ def _forecast(st: State, sc: Scratch, pr: Params) -> float:
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def run(psis: Any, out: Any, st: State, sc: Scratch, pr: Params) -> None:
+def run(psis: Any, out: Any, state: Any, scratch: Any, params: Any) -> None:
     """``out[j] = forecast(); push(psis[j])`` for every input, in one compiled loop."""
-    st = borrowed(st)
-    sc = borrowed(sc)
+    st = borrowed(as_state(state))
+    sc = borrowed(as_scratch(scratch))
+    pr = as_params(params)
     for j in range(psis.shape[0]):
         out[j] = _forecast(st, sc, pr)
         push(st, pr, psis[j])

@@ -43,6 +43,9 @@ __all__ = [
     "State",
     "allocate",
     "append_history",
+    "as_params",
+    "as_scratch",
+    "as_state",
     "clear",
     "completes_pair",
     "fallback_mean",
@@ -215,8 +218,32 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
     return state, scratch
 
 
+# Python hands the state to the compiled entry points as plain tuples (``tuple(st)``):
+# numba's dispatcher types a plain tuple in C and a NamedTuple in Python, about 5 against
+# 12 us per call (docs/performance.md, "Plain tuples for the state").  These rebuild the
+# NamedTuples inside, from either form, at no cost.
+
+
+@njit(cache=True, inline="always")
+def as_state(st: Any) -> State:
+    """``st`` (a :class:`State` or a plain tuple of its arrays, in order) as a State."""
+    return State(*st)
+
+
+@njit(cache=True, inline="always")
+def as_scratch(sc: Any) -> Scratch:
+    """``sc`` (a :class:`Scratch` or a plain tuple of its arrays, in order) as a Scratch."""
+    return Scratch(*sc)
+
+
+@njit(cache=True, inline="always")
+def as_params(pr: Any) -> Params:
+    """``pr`` (a :class:`Params` or a plain tuple of its values, in order) as Params."""
+    return Params(*pr)
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
-def clear(st: State) -> None:
+def clear(state: Any) -> None:
     """Forget every input in place: no input, no pair, no kernel row and no forecast held.
 
     Equivalent to a fresh :func:`allocate` for every reader: the arrays of pairs,
@@ -224,7 +251,9 @@ def clear(st: State) -> None:
     it is read (pairs and distance rows by :func:`push`, kernel and reciprocal rows where
     ``kvalid``/``rvalid`` are 0).  The warm start ``ap``, ``an`` and ``fv`` are zeroed, as
     a state dict exports them.  No allocation, and no GIL (``reset`` at every action).
+    ``state`` is a :class:`State` or the plain tuple of its arrays (:func:`as_state`).
     """
+    st = as_state(state)
     st.ints[:] = 0
     st.fl[:] = np.nan
     st.kvalid[:] = 0
@@ -349,9 +378,10 @@ def push(st: State, pr: Params, psi: float) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def push_history(st: State, psi: float) -> None:
+def push_history(state: Any, psi: float) -> None:
     """Append one input to the history only (the ``"sklearn"`` engine forms its pairs
-    in Python)."""
+    in Python).  ``state`` as for :func:`clear`."""
+    st = as_state(state)
     append_history(st.hist, st.ints, psi)
     st.ints[I_CACHED] = 0
 
