@@ -51,22 +51,27 @@ def sources_digest(root: Path) -> str:
     return digest.hexdigest()
 
 
-def _impl_class() -> Any:
-    """numba's class that holds the list of locator classes, or None."""
+def _hook() -> tuple[Any, type] | None:
+    """numba's class that holds the list of locator classes, and the locators' base
+    class; None if this numba has neither."""
     try:
         from numba.core import caching
     except ImportError:  # pragma: no cover - numba is a dependency
         return None
     impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
-    if impl is None or not isinstance(getattr(impl, "_locator_classes", None), list):
+    base = getattr(caching, "_CacheLocator", None)
+    if (
+        impl is None
+        or base is None
+        or not isinstance(getattr(impl, "_locator_classes", None), list)
+    ):
         return None
-    if not hasattr(caching, "_CacheLocator"):
-        return None
-    return impl
+    return impl, base
 
 
-def _locator_class(root: Path, base: type) -> type:
-    """A locator for the functions under ``root``, delegating to numba's own."""
+def _locator_class(root: Path, numba_locators: list[Any], base: type) -> type:
+    """A locator for the functions under ``root``, delegating to the first of numba's
+    ``numba_locators`` (the live list, this class included) that takes the function."""
 
     class PackageLocator(base):
         package_root = root
@@ -94,12 +99,11 @@ def _locator_class(root: Path, base: type) -> type:
                     return None
             except OSError:  # pragma: no cover - a placeholder file name
                 return None
-            impl = _impl_class()
-            others = [c for c in impl._locator_classes if getattr(c, "package_root", None) is None]
-            for other in others:
-                inner = other.from_function(py_func, py_file)
-                if inner is not None:
-                    return cls(inner)
+            for other in numba_locators:
+                if getattr(other, "package_root", None) is None:  # numba's own
+                    inner = other.from_function(py_func, py_file)
+                    if inner is not None:
+                        return cls(inner)
             return None
 
     PackageLocator.__qualname__ = f"PackageLocator[{root.name}]"
@@ -108,10 +112,10 @@ def _locator_class(root: Path, base: type) -> type:
 
 def installed(root: Path = PACKAGE_ROOT) -> bool:
     """Whether the functions under ``root`` are stamped by :func:`install`'s locator."""
-    impl = _impl_class()
-    if impl is None:
+    hook = _hook()
+    if hook is None:
         return False
-    return any(getattr(c, "package_root", None) == root for c in impl._locator_classes)
+    return any(getattr(c, "package_root", None) == root for c in hook[0]._locator_classes)
 
 
 def install(root: Path = PACKAGE_ROOT) -> bool:
@@ -119,13 +123,13 @@ def install(root: Path = PACKAGE_ROOT) -> bool:
     :func:`sources_digest` (module docstring).  Idempotent; True if the locator is in
     place afterwards, False if this numba has no such hook."""
     root = root.resolve()
-    impl = _impl_class()
-    if impl is None:
+    hook = _hook()
+    if hook is None:
         return False
+    impl, base = hook
     if not installed(root):
-        from numba.core import caching
-
-        impl._locator_classes.insert(0, _locator_class(root, caching._CacheLocator))
+        locators = impl._locator_classes
+        locators.insert(0, _locator_class(root, locators, base))
     return True
 
 

@@ -66,20 +66,32 @@ def _run_f(tmp_path: Path, name: str) -> int:
     return int(out.stdout.strip())
 
 
+def _cache_then_edit_callee(tmp_path: Path, name: str, hooked: bool) -> int:
+    """``a.f(1)`` in a new process after ``f`` was cached and ``b.py`` alone edited
+    (``g(x) = x + 1`` became ``x + 2``): 6 if the edit reached ``f``, 4 if not."""
+    pkg = _package(tmp_path, name, hooked)
+    assert _run_f(tmp_path, name) == 4
+    assert list((pkg / "__pycache__").glob("a.f-*.nbi")), "f was not cached"
+    (pkg / "b.py").write_text(textwrap.dedent(_B.format(k=2)))
+    return _run_f(tmp_path, name)
+
+
 @pytest.mark.slow
 def test_edit_of_a_callee_module_recompiles_the_caller(tmp_path: Path) -> None:
-    hooked = _package(tmp_path, "hooked_pkg", hooked=True)
-    plain = _package(tmp_path, "plain_pkg", hooked=False)
-    assert _run_f(tmp_path, "hooked_pkg") == 4
-    assert _run_f(tmp_path, "plain_pkg") == 4
-    assert list((hooked / "__pycache__").glob("a.f-*.nbi")), "f was not cached"
-    for pkg in (hooked, plain):
-        (pkg / "b.py").write_text(textwrap.dedent(_B.format(k=2)))
-    assert _run_f(tmp_path, "hooked_pkg") == 6  # 2 * (1 + 2): the edit reached f
-    stale = _run_f(tmp_path, "plain_pkg")
-    if stale == 6:
-        pytest.skip("this numba tracks edits of other files itself")
-    assert stale == 4  # numba's own locators: f still runs the old g
+    assert _cache_then_edit_callee(tmp_path, "hooked_pkg", hooked=True) == 6
+
+
+@pytest.mark.slow
+def test_without_the_locator_numba_keeps_the_stale_callee(tmp_path: Path) -> None:
+    """The limitation the locator works around, shown on the installed numba."""
+    result = _cache_then_edit_callee(tmp_path, "plain_pkg", hooked=False)
+    if result == 6:
+        pytest.skip(
+            "the installed numba recompiles a cached function when a module it calls "
+            "into changes, so the limitation the locator works around is gone here "
+            "(the locator itself is checked by the test above)"
+        )
+    assert result == 4
 
 
 def test_the_package_locator_is_installed_for_the_engines() -> None:
