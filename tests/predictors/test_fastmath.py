@@ -27,7 +27,16 @@ MODULES = [
     importlib.import_module(f"{numba_pkg.__name__}.{m.name}")
     for m in pkgutil.iter_modules(numba_pkg.__path__)
 ] + [importlib.import_module("sgeval.evaluators._kernel")]
-EXPS = {"exp_poly7", "exp_fast", "exp_reduce", "exp_poly7_array", "exp_fast_array", "_kval"}
+EXPS = {
+    "exp_poly7",
+    "exp_poly7_in_range",
+    "exp_fast",
+    "exp_reduce",
+    "exp_reduce_in_range",
+    "exp_poly7_array",
+    "exp_fast_array",
+    "_kval",
+}
 
 
 def _dispatchers() -> list[tuple[str, CPUDispatcher]]:
@@ -68,7 +77,8 @@ def test_no_nan_is_the_only_flag_set() -> None:
     )
     # the walk does reach through inlined helpers: the partner pass's objectives
     assert "_gains" in _reached(warm._partner)
-    assert "exp_poly7" in _reached(warm.kernel)
+    assert "exp_poly7_in_range" in _reached(warm.kernel)
+    assert "exp_reduce_in_range" in _reached(warm.kernel)
 
 
 @pytest.mark.parametrize("features", ["ar", "time"])

@@ -499,3 +499,17 @@ def test_fast_exp_poly7_accuracy() -> None:
     got0 = np.empty(1)
     numerics.exp_poly7_array(np.zeros(1), got0)
     assert got0[0] == 1.0  # the kernel diagonal is exactly 1
+
+
+def test_fast_kernel_value_is_exp_poly7_above_its_floor() -> None:
+    from sgeval.predictors._numba import numerics, warm
+
+    xs = np.concatenate([np.linspace(-460.0, 0.0, 4001), -np.geomspace(1e-300, 50.0, 201), [1e-15]])
+    want = np.empty_like(xs)
+    numerics.exp_poly7_array(xs, want)
+    got = np.array([warm._kval(float(x)) for x in xs])
+    np.testing.assert_array_equal(got, want)  # the same bits where the kernel is stored
+    floor = warm._kval(-460.0)
+    assert 1e-200 < floor < 2e-200  # a normal number: no subnormal reaches the solver
+    below = np.array([warm._kval(float(x)) for x in (-460.5, -708.0, -1e6, -np.inf)])
+    np.testing.assert_array_equal(below, floor)

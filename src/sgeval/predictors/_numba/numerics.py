@@ -14,7 +14,8 @@
   (degree 7, relative 7.5e-9): ``exp`` without a library call, so loops of it vectorise.
 * :func:`np_sum`, :func:`np_mean`, :func:`np_var`: NumPy's pairwise summation, bit for bit.
 
-Never compile :func:`exp_reduce`, or anything that inlines it, with ``fastmath``
+Never compile :func:`exp_reduce` (or :func:`exp_reduce_in_range`), or anything that
+inlines it, with ``fastmath``
 including ``reassoc``: LLVM then folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the
 result silently becomes ``2^k``.  The only fast-math flags in this package are
 :data:`NO_NAN`, on the fast engine's working-set reductions and the bounds of its
@@ -41,7 +42,9 @@ __all__ = [
     "exp_fast_array",
     "exp_poly7",
     "exp_poly7_array",
+    "exp_poly7_in_range",
     "exp_reduce",
+    "exp_reduce_in_range",
     "float_to_bits",
     "fma",
     "np_mean",
@@ -241,12 +244,19 @@ _ROUND_SHIFT_BITS = 0x4338000000000000  # its bit pattern
 @njit(cache=True, inline="always")
 def exp_reduce(x: float) -> tuple[float, float]:
     """``x = k ln2 + r`` with ``|r| <= ln2 / 2``; returns ``(r, 2^k)``.  ``x`` is clamped
-    to ``[-708, 708]``; ``k`` is rounded by adding 1.5 * 2^52, and ``2^k`` is built
-    from its bits, so no float-to-int conversion blocks vectorisation.  Never compile it
-    (or a caller that inlines it) with ``fastmath`` including ``reassoc``: LLVM then
-    folds ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the result silently becomes 2^k."""
+    to ``[-708, 708]``, then reduced by :func:`exp_reduce_in_range`."""
     x = -708.0 if x < -708.0 else x
     x = 708.0 if x > 708.0 else x
+    return exp_reduce_in_range(x)
+
+
+@njit(cache=True, inline="always")
+def exp_reduce_in_range(x: float) -> tuple[float, float]:
+    """:func:`exp_reduce` of an ``x`` already within ``[-708, 708]`` (no clamps).  ``k``
+    is rounded by adding 1.5 * 2^52, and ``2^k`` is built from its bits, so no
+    float-to-int conversion blocks vectorisation.  Never compile it (or a caller that
+    inlines it) with ``fastmath`` including ``reassoc``: LLVM then folds
+    ``(x + 1.5 2^52) - 1.5 2^52`` to ``x`` and the result silently becomes 2^k."""
     shifted = x * _LOG2E + _ROUND_SHIFT
     kf = shifted - _ROUND_SHIFT
     r = fma(-kf, _LN2_LO, fma(-kf, _LN2_HI, x))
@@ -299,6 +309,14 @@ def exp_poly7(x: float) -> float:
     (:func:`exp_reduce`) and a degree-7 Taylor polynomial (remainder at most
     ``(ln2/2)^8 e^(ln2/2) / 8!``)."""
     r, scale = exp_reduce(x)
+    return _taylor_tail(1.0 / 5040.0, r) * scale
+
+
+@njit(cache=True, inline="always")
+def exp_poly7_in_range(x: float) -> float:
+    """:func:`exp_poly7` of an ``x`` already within ``[-708, 708]``: the same bits, without
+    the two clamps (for callers that bound ``x`` themselves, in fewer instructions)."""
+    r, scale = exp_reduce_in_range(x)
     return _taylor_tail(1.0 / 5040.0, r) * scale
 
 

@@ -52,6 +52,7 @@ from sgeval.predictors._numba.numerics import (
     NO_NAN,
     dot_fma,
     exp_poly7,
+    exp_poly7_in_range,
     float_to_bits,
     ordered_bits,
     select,
@@ -76,13 +77,17 @@ SNAP = 1e-12  # relative distance to a bound that counts as the bound
 
 # --------------------------------------------------------------------------- kernel
 
-_TINY = 1e-200  # kernel values below this are stored as 0 (keeps subnormals out)
+_KMIN = -460.0  # the least kernel argument: exp(-460) = 1.7e-200 keeps subnormals out
 
 
 @njit(cache=True, inline="always")
 def _kval(x: float) -> float:
-    v = exp_poly7(x)
-    return select(v > _TINY, v, 0.0)
+    """A kernel value ``exp(x)`` for ``x = -gamma D`` (at most a rounding error above 0):
+    :func:`.numerics.exp_poly7`'s bits for ``x >= -460``, and ``exp(-460)`` below, where
+    the kernel is below 1.7e-200 and adds nothing to a sum of order ``epsilon``.  One
+    ``max`` in place of ``exp_poly7``'s two clamps and a test that zeroed values below
+    1e-200: 21% faster per exp (docs/performance.md)."""
+    return exp_poly7_in_range(select(x > _KMIN, x, _KMIN))
 
 
 @njit(cache=True, error_model="numpy")
