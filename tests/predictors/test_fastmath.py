@@ -76,7 +76,7 @@ def test_no_nan_is_the_only_flag_set() -> None:
         f"{warm.__name__}.{n}" for n in ("_partner", "_rho_bounds", "_violator")
     )
     # the walk does reach through inlined helpers: the partner pass's objectives
-    assert "_gains" in _reached(warm._partner)
+    assert "_gain" in _reached(warm._partner)
     assert "exp_poly7_in_range" in _reached(warm.kernel)
     assert "exp_reduce_in_range" in _reached(warm.kernel)
 

@@ -268,18 +268,26 @@ def _step(n: int, fv: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> 
 
 
 @njit(cache=True, inline="always")
-def _gains(
+def _gain(
     a: float, b: float, g: float, inv: float, gmax: float, C: float, two_eps: float
-) -> tuple[float, float]:
+) -> tuple[float, bool]:
     """For the pair with ``alpha = a``, ``alpha* = b``, ``g = gp + f`` and ``inv = R[ci, c]``
-    (``R = 1 / quad``): the objective decreases ``(gd^2) inv`` of alpha and alpha*
-    (``-1`` unless in ``I_low`` with ``gd > 0``).  The decrease is kept positive, so
-    its bits are already an int64 of the same order (no :func:`.numerics.ordered_bits`)."""
+    (``R = 1 / quad``): the larger of the objective decreases ``(gd^2) inv`` of alpha and
+    alpha* (each ``-1`` unless in ``I_low`` with ``gd > 0``), and whether it is alpha's.
+
+    Where both decrease the objective, alpha's is never the smaller: ``gd1 = gmax + g``
+    and ``gd2 = gmax - (2 epsilon - g)`` share ``inv``, and rounding keeps ``gd1 >= gd2``
+    (``2 epsilon - g >= -g`` in floating point).  So alpha wins unless it decreases
+    nothing, and then alpha* is the candidate: one key per pair, with the same result as
+    the larger of two keys (alpha, first in scan order, also wins their ties).  The
+    decrease is kept positive, so its bits are already an int64 of the same order (no
+    :func:`.numerics.ordered_bits`)."""
     gd1 = gmax + g
     gd2 = gmax - (two_eps - g)
-    p1 = select((a > 0.0) & (gd1 > 0.0), (gd1 * gd1) * inv, -1.0)
-    p2 = select((b < C) & (gd2 > 0.0), (gd2 * gd2) * inv, -1.0)
-    return p1, p2
+    first = (a > 0.0) & (gd1 > 0.0)
+    gd = select(first, gd1, gd2)
+    valid = first | ((b < C) & (gd2 > 0.0))
+    return select(valid, (gd * gd) * inv, -1.0), first
 
 
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
@@ -308,10 +316,9 @@ def _partner(
     top = ~low
     kmax = _KEY_MIN
     for c in range(n):
-        p1, p2 = _gains(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
-        k1 = (float_to_bits(p1) & top) | (low - 2 * c)
-        k2 = (float_to_bits(p2) & top) | (low - 2 * c - 1)
-        kmax = max(kmax, max(k1, k2))
+        p, first = _gain(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
+        k = (float_to_bits(p) & top) | (low - 2 * c - 1 + first)
+        kmax = max(kmax, k)
     if kmax < 0:
         return -1
     return _variable(low - (kmax & low), n)
