@@ -86,7 +86,7 @@ def _kval(x: float) -> float:
     :func:`.numerics.exp_poly7`'s bits for ``x >= -460``, and ``exp(-460)`` below, where
     the kernel is below 1.7e-200 and adds nothing to a sum of order ``epsilon``.  One
     ``max`` in place of ``exp_poly7``'s two clamps and a test that zeroed values below
-    1e-200: 21% faster per exp (docs/performance.md)."""
+    1e-200 (the measured gain: docs/performance.md)."""
     return exp_poly7_in_range(select(x > _KMIN, x, _KMIN))
 
 
