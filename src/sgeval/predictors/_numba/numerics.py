@@ -242,12 +242,17 @@ _ROUND_SHIFT_BITS = 0x4338000000000000  # its bit pattern
 
 
 @njit(cache=True, inline="always")
+def _exp_clamp(x: float) -> float:
+    """``x`` clamped to ``[-708, 708]``, where ``2^k`` of the reduction stays normal."""
+    x = -708.0 if x < -708.0 else x
+    return 708.0 if x > 708.0 else x
+
+
+@njit(cache=True, inline="always")
 def exp_reduce(x: float) -> tuple[float, float]:
     """``x = k ln2 + r`` with ``|r| <= ln2 / 2``; returns ``(r, 2^k)``.  ``x`` is clamped
     to ``[-708, 708]``, then reduced by :func:`exp_reduce_in_range`."""
-    x = -708.0 if x < -708.0 else x
-    x = 708.0 if x > 708.0 else x
-    return exp_reduce_in_range(x)
+    return exp_reduce_in_range(_exp_clamp(x))
 
 
 @njit(cache=True, inline="always")
@@ -308,8 +313,7 @@ def exp_poly7(x: float) -> float:
     """``exp(x)`` to a relative 7.5e-9 on ``[-708, 708]``: range reduction
     (:func:`exp_reduce`) and a degree-7 Taylor polynomial (remainder at most
     ``(ln2/2)^8 e^(ln2/2) / 8!``)."""
-    r, scale = exp_reduce(x)
-    return _taylor_tail(1.0 / 5040.0, r) * scale
+    return exp_poly7_in_range(_exp_clamp(x))
 
 
 @njit(cache=True, inline="always")
