@@ -1,7 +1,7 @@
 """Python hands the compiled predictors their state as plain tuples.
 
-numba's dispatcher types a plain tuple in C and a NamedTuple in Python (about 5 against
-12 us per call, docs/performance.md), so the compiled entry points take either form
+numba's dispatcher types a plain tuple in C and a NamedTuple in Python, which is slower
+(docs/performance.md), so the compiled entry points take either form
 (``window.as_state``) and the predictors pass plain tuples.  These tests check both:
 that the two forms reach the same arrays, and that the predictors' own calls compile
 no NamedTuple signature.

@@ -22,8 +22,8 @@ __all__ = ["ArrayState", "CompiledLoop", "JitFunctions"]
 class JitFunctions(NamedTuple):
     """The numba functions of a compiled predictor, on its arrays ``st`` and settings
     ``pr``: each takes them as its NamedTuples or as plain tuples of their members, which
-    :class:`CompiledLoop` passes (numba types a plain tuple in C, a NamedTuple in Python:
-    about 5 against 12 us per call, docs/performance.md)."""
+    :class:`CompiledLoop` passes (numba's dispatcher types a plain tuple in C and a
+    NamedTuple in Python; the cost of each: docs/performance.md)."""
 
     forecast: Callable[[Any, Any], float]
     """``forecast(st, pr)``: the forecast of the next input."""

@@ -219,8 +219,8 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
 
 
 # Python hands the state to the compiled entry points as plain tuples (``tuple(st)``):
-# numba's dispatcher types a plain tuple in C and a NamedTuple in Python, about 5 against
-# 12 us per call (docs/performance.md, "Plain tuples for the state").  These rebuild the
+# numba's dispatcher types a plain tuple in C and a NamedTuple in Python, which is
+# slower (docs/performance.md, "Plain tuples for the state").  These rebuild the
 # NamedTuples inside, from either form, at no cost.
 
 
