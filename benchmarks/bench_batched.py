@@ -9,6 +9,14 @@ the machine hits both alike; the results are checked to be equal bit for bit.
 
     python benchmarks/bench_batched.py [--envs 16] [--steps 30] [--repeats 3] [--split]
 
+Each step also times the SVR predictors alone (``reset`` and ``predict_sequence``, the
+compiled engine with no evaluator around it), env by env and then in two threads
+that share the actions as the batched evaluator's do. Their ratio is what two threads
+of this machine give to code that holds the GIL for a few microseconds per action: the
+ceiling of the batched ratio, measured in the same steps, so a shortfall of the
+batched ratio can be read as the evaluator's (below the ceiling) or the machine's (at
+it). The target's verdict is on the batched ratio alone.
+
 ``--split`` first splits one thread's CPU time per action (``time.thread_time``, so
 other load on the machine does not count) into the compiled calls that release the
 GIL (the SVR engine's per-action loop and the evaluator's recursion kernel, their
@@ -19,8 +27,10 @@ from __future__ import annotations
 
 import argparse
 import os
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -37,6 +47,40 @@ def evaluators(n: int, engine: str) -> list[SensorEvaluator]:
         SensorEvaluator("proposed", predictor=make_predictor("svr", engine=engine))
         for _ in range(n)
     ]
+
+
+def predictors_serial(preds: Sequence[Any], row: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Each predictor's action after a reset, one after another."""
+    out = []
+    for p, x in zip(preds, row, strict=True):
+        p.reset()
+        out.append(p.predict_sequence(x))
+    return out
+
+
+def predictors_threaded(
+    preds: Sequence[Any], row: Sequence[np.ndarray], pool: ThreadPoolExecutor, jobs: int
+) -> list[np.ndarray | None]:
+    """The same actions shared by the calling thread and ``jobs - 1`` pool threads, each
+    taking the next action as it becomes free (the batched evaluator's scheme)."""
+    out: list[np.ndarray | None] = [None] * len(preds)
+    pending = iter(range(len(preds)))
+    take = threading.Lock()
+
+    def drain() -> None:
+        while True:
+            with take:
+                i = next(pending, None)
+            if i is None:
+                return
+            preds[i].reset()
+            out[i] = preds[i].predict_sequence(row[i])
+
+    helpers = [pool.submit(drain) for _ in range(jobs - 1)]
+    drain()
+    for fut in helpers:
+        fut.result()
+    return out
 
 
 def gil_split(engine: str, n_envs: int, steps: int, seed: int) -> None:
@@ -107,13 +151,17 @@ def main(argv: list[str] | None = None) -> int:
         rng = np.random.default_rng(args.seed)
         loop = evaluators(args.envs, engine)
         batch = BatchedSensorEvaluator(evaluators(args.envs, engine))
+        alone = [make_predictor("svr", engine=engine) for _ in range(args.envs)]
+        pool = ThreadPoolExecutor(max_workers=max(batch.jobs - 1, 1))
         warm = [AMPLITUDES[e % 3] * rng.uniform(-1, 1, 100) for e in range(args.envs)]
         batch.evaluate_actions(warm)  # compile / load caches and start the threads
         for ev, x in zip(loop, warm, strict=True):
             ev.evaluate_action(x)
+        predictors_threaded(alone, warm, pool, batch.jobs)
         ratios = []
+        ceilings = []
         for _ in range(args.repeats):
-            t_loop = t_batch = cpu_loop = cpu_batch = 0.0
+            t_loop = t_batch = cpu_loop = cpu_batch = t_alone = t_alone_par = 0.0
             for _ in range(args.steps):
                 row = [AMPLITUDES[e % 3] * rng.uniform(-1, 1, 100) for e in range(args.envs)]
                 t0 = time.perf_counter()
@@ -130,15 +178,30 @@ def main(argv: list[str] | None = None) -> int:
                 for a, b in zip(got, ref, strict=True):
                     assert a is not None and a[0] == b[0]
                     assert np.array_equal(a[1].E, b[1].E) and np.array_equal(a[1].f, b[1].f)
+                t3 = time.perf_counter()
+                f_serial = predictors_serial(alone, row)
+                t4 = time.perf_counter()
+                f_threaded = predictors_threaded(alone, row, pool, batch.jobs)
+                t5 = time.perf_counter()
+                t_alone += t4 - t3
+                t_alone_par += t5 - t4
+                for fa, fb, b in zip(f_threaded, f_serial, ref, strict=True):
+                    assert np.array_equal(fa, fb) and np.array_equal(fb, b[1].f)
             ratios.append(t_loop / t_batch)
+            ceilings.append(t_alone / t_alone_par)
             n_steps = args.steps * args.envs
             print(
                 f"  {engine:5} loop {n_steps / t_loop:8.1f} env-steps/s  batched "
                 f"{n_steps / t_batch:8.1f} env-steps/s  ratio {t_loop / t_batch:5.2f}x  "
-                f"(cores busy: loop {cpu_loop / t_loop:.2f}, batched {cpu_batch / t_batch:.2f})"
+                f"(cores busy: loop {cpu_loop / t_loop:.2f}, batched {cpu_batch / t_batch:.2f}; "
+                f"predictors alone {ceilings[-1]:.2f}x)"
             )
         batch.close()
-        print(f"  {engine:5} ratio range {min(ratios):.2f}-{max(ratios):.2f}x (results equal: yes)")
+        pool.shutdown()
+        print(
+            f"  {engine:5} ratio range {min(ratios):.2f}-{max(ratios):.2f}x (results equal: yes); "
+            f"predictors alone, same steps and threads: {min(ceilings):.2f}-{max(ceilings):.2f}x"
+        )
         worst = min(worst, max(ratios))
     print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
     verdict = "MET" if worst >= 1.7 else "NOT MET (target is for 2 idle cores)"
