@@ -7,9 +7,13 @@ import pickle
 
 import gymnasium as gym
 import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import sgeval.envs
 from sgeval.envs import ENV_IDS, NoisyTVGrid, VibrationCorridor, VibrationGrid
+from sgeval.errors import InputError
 
 
 def test_ids_registered() -> None:
@@ -56,3 +60,38 @@ def test_envs_pickle_and_continue_identically() -> None:
         b = clone.step(0)
         np.testing.assert_array_equal(a[4]["sensor"], b[4]["sensor"])
         assert a[1:4] == b[1:4]
+
+
+_ACTIONS = st.one_of(
+    st.integers(min_value=-(2**70), max_value=2**70),
+    st.integers(min_value=-3, max_value=6),
+    st.integers(min_value=-3, max_value=6).map(np.int64),
+    st.integers(min_value=-3, max_value=6).map(np.int32),
+    st.integers(min_value=0, max_value=6).map(np.uint8),
+    st.integers(min_value=-3, max_value=6).map(lambda v: np.array(v, dtype=np.int64)),
+    st.integers(min_value=-3, max_value=6).map(lambda v: np.array([v])),
+    st.booleans(),
+    st.booleans().map(np.bool_),
+    st.floats(allow_nan=True),
+    st.sampled_from([None, "1", 1.0, np.float64(1.0)]),
+)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@settings(max_examples=150, deadline=None)
+@given(action=_ACTIONS)
+def test_step_accepts_exactly_the_action_space(env_id: str, action: object) -> None:
+    """The action check (with its fast path for int and np.int64) takes what
+    ``Discrete.contains`` takes, bools excepted, and a rejected action changes nothing."""
+    env = gym.make(env_id, disable_env_checker=True).unwrapped
+    env.reset(seed=0)
+    expected = not isinstance(action, bool | np.bool_) and env.action_space.contains(action)
+    before = (env.cell, env.steps)
+    if expected:
+        env.step(action)
+        assert env.steps == 1
+    else:
+        with pytest.raises(InputError, match="action must be an element of Discrete"):
+            env.step(action)
+        assert (env.cell, env.steps) == before
+    env.close()

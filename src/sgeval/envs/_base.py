@@ -105,10 +105,15 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
             raise LifecycleError("step() called before reset()")
         if self._done:
             raise LifecycleError("step() called after the episode ended; call reset() first")
-        if isinstance(action, bool) or not self.action_space.contains(action):
-            raise InputError(
-                f"action must be an element of {self.action_space}, got {describe(action)}"
-            )
+        space = self.action_space
+        if isinstance(space, spaces.Discrete) and (type(action) is int or type(action) is np.int64):
+            # the common case, decided as Discrete.contains decides it, without its dtype
+            # machinery, a quarter to a third of a step (docs/performance.md)
+            valid = int(space.start) <= action < int(space.start) + int(space.n)
+        else:
+            valid = not isinstance(action, bool) and space.contains(action)
+        if not valid:
+            raise InputError(f"action must be an element of {space}, got {describe(action)}")
         return int(action)
 
     @property
