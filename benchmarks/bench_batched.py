@@ -59,12 +59,17 @@ def predictors_serial(preds: Sequence[Any], row: Sequence[np.ndarray]) -> list[n
 
 
 def predictors_threaded(
-    preds: Sequence[Any], row: Sequence[np.ndarray], pool: ThreadPoolExecutor, jobs: int
+    preds: Sequence[Any],
+    row: Sequence[np.ndarray],
+    pool: ThreadPoolExecutor,
+    jobs: int,
+    cost: list[float],
 ) -> list[np.ndarray | None]:
     """The same actions shared by the calling thread and ``jobs - 1`` pool threads, each
-    taking the next action as it becomes free (the batched evaluator's scheme)."""
+    taking the next action as it becomes free, the predictors whose last action took
+    longest first (``cost``, updated): the batched evaluator's scheme."""
     out: list[np.ndarray | None] = [None] * len(preds)
-    pending = iter(range(len(preds)))
+    pending = iter(sorted(range(len(preds)), key=lambda i: -cost[i]))
     take = threading.Lock()
 
     def drain() -> None:
@@ -73,8 +78,10 @@ def predictors_threaded(
                 i = next(pending, None)
             if i is None:
                 return
+            t0 = time.perf_counter()
             preds[i].reset()
             out[i] = preds[i].predict_sequence(row[i])
+            cost[i] = time.perf_counter() - t0
 
     helpers = [pool.submit(drain) for _ in range(jobs - 1)]
     drain()
@@ -157,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         batch.evaluate_actions(warm)  # compile / load caches and start the threads
         for ev, x in zip(loop, warm, strict=True):
             ev.evaluate_action(x)
-        predictors_threaded(alone, warm, pool, batch.jobs)
+        cost = [0.0] * args.envs
+        predictors_threaded(alone, warm, pool, batch.jobs, cost)
         ratios = []
         ceilings = []
         for _ in range(args.repeats):
@@ -181,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
                 t3 = time.perf_counter()
                 f_serial = predictors_serial(alone, row)
                 t4 = time.perf_counter()
-                f_threaded = predictors_threaded(alone, row, pool, batch.jobs)
+                f_threaded = predictors_threaded(alone, row, pool, batch.jobs, cost)
                 t5 = time.perf_counter()
                 t_alone += t4 - t3
                 t_alone_par += t5 - t4
