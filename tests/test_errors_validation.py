@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sgeval import formulas as F
 from sgeval.errors import ConfigError, InputError, LifecycleError, SGEvalError
@@ -122,6 +124,32 @@ def test_observe_rejects_non_scalars(method: str, bad: Any) -> None:
 def test_observe_accepts_numpy_and_0d_scalars() -> None:
     ev, twin = _pair("proposed")
     assert same(ev.observe(np.float32(0.5)), twin.observe(np.array(0.5)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    value=st.one_of(
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.floats(min_value=-2e100, max_value=2e100),
+        st.sampled_from([0.0, -0.0, 5e-324, 1e100, -1e100, np.nextafter(1e100, 2e100)]),
+    ),
+    numpy=st.booleans(),
+)
+def test_observe_takes_a_float_as_a_0d_array(value: float, numpy: bool) -> None:
+    # A float or np.float64 takes observe()'s short check; a 0-d array the full one. Both
+    # accept the same values with the same records, and reject the same with one message.
+    psi = np.float64(value) if numpy else value
+    ev, twin = _pair("proposed")
+    before = ev.state_dict()
+    try:
+        want = twin.observe(np.array(value))
+    except InputError as exc:
+        with pytest.raises(InputError) as got:
+            ev.observe(psi)
+        assert str(got.value) == str(exc)
+        assert_state_equal(ev.state_dict(), before)
+    else:
+        assert same(ev.observe(psi), want)
 
 
 @pytest.mark.filterwarnings("error")

@@ -341,6 +341,10 @@ class SensorEvaluator:
 
 
 def _scalar_input(psi: Any) -> FloatArray:
+    if (type(psi) is float or type(psi) is np.float64) and abs(psi) <= MAX_INPUT:
+        # the step-by-step path's usual input, as the checks below would return it
+        # (NaN and inf fail the bound and go on to be named)
+        return np.array([psi], dtype=np.float64)
     try:
         scalar = np.ndim(psi) == 0
     except (TypeError, ValueError, OverflowError):
