@@ -109,7 +109,8 @@ class SensorEnv(gym.Env[ObsT, np.int64], Generic[ObsT]):
         if isinstance(space, spaces.Discrete) and (type(action) is int or type(action) is np.int64):
             # the common case, decided as Discrete.contains decides it, without its dtype
             # machinery, a quarter to a third of a step (docs/performance.md)
-            valid = int(space.start) <= action < int(space.start) + int(space.n)
+            start = int(space.start)
+            valid = start <= action < start + int(space.n)
         else:
             valid = not isinstance(action, bool) and space.contains(action)
         if not valid:
