@@ -170,6 +170,46 @@ def test_terminal_update_moves_towards_reward(q0: float, r: float, alpha: float)
     assert a.q[0, 0] - r == pytest.approx((1 - alpha) * (q0 - r), abs=1e-9)
 
 
+def _reference_act(agent: QLearningAgent, s: int) -> int:
+    """The policy as NumPy states it: the draws and the ties of the class docstring."""
+    row = agent.q[s]
+    if agent.rng.random() < agent.epsilon:
+        return int(agent.rng.integers(agent.n_actions))
+    best = np.flatnonzero(row == row.max())
+    if best.shape[0] == 1:
+        return int(best[0])
+    return int(best[agent.rng.integers(best.shape[0])])
+
+
+@given(
+    n_actions=st.sampled_from([1, 2, 4, 16, 17, 40]),
+    levels=st.lists(st.sampled_from([-1.0, -0.0, 0.0, 0.5, 2.0]), min_size=40, max_size=40),
+    epsilon=st.sampled_from([0.0, 0.3]),
+    seed=st.integers(0, 2**16),
+)
+def test_act_and_update_equal_the_numpy_reference(
+    n_actions: int, levels: list[float], epsilon: float, seed: int
+) -> None:
+    # Rows of up to 16 actions are read as Python floats, longer ones with NumPy; either
+    # way the action, the draws (the generator's state after) and the TD error must be
+    # those of the NumPy statement, ties and signed zeros included.
+    q = np.array(levels[: 3 * n_actions] * 3)[: 3 * n_actions].reshape(3, n_actions)
+    agents = [QLearningAgent(3, n_actions, epsilon=epsilon, seed=seed) for _ in range(2)]
+    for agent in agents:
+        agent.q[:] = q
+    fast, ref = agents
+    for s in (0, 1, 2, np.int64(1), 0, 2):
+        assert fast.act(s) == _reference_act(ref, int(s))
+        assert fast.rng.bit_generator.state == ref.rng.bit_generator.state
+    for terminated in (False, True):
+        td = fast.update(0, n_actions - 1, 0.25, np.int64(2), terminated=terminated)
+        target = 0.25 if terminated else 0.25 + ref.gamma * float(ref.q[2].max())
+        ref_td = target - float(ref.q[0, n_actions - 1])
+        ref.q[0, n_actions - 1] += ref.alpha * ref_td
+        assert td == ref_td
+        assert fast.q.tobytes() == ref.q.tobytes()
+
+
 # -- bad input -----------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("kwargs", "field"),

@@ -501,6 +501,35 @@ def test_fast_exp_poly7_accuracy() -> None:
     assert got0[0] == 1.0  # the kernel diagonal is exactly 1
 
 
+@given(
+    engine=st.sampled_from(["exact", "fast"]),
+    window=st.sampled_from([1, 3]),
+    max_samples=st.integers(2, 12),
+    n=st.integers(0, 40),
+    seed=st.integers(0, 2**16),
+)
+@settings(max_examples=40, deadline=None)
+def test_distance_triangle_is_the_lower_triangle_of_d(
+    engine: str, window: int, max_samples: int, n: int, seed: int
+) -> None:
+    # The fast engine's kernel pass reads the squared distances from the packed triangle
+    # that push() keeps beside D, also while the window is full and shifts, and after a
+    # state round trip (which replays the inputs).
+    from sgeval.predictors._numba.window import I_NP
+
+    x = np.random.default_rng(seed).uniform(-3.0, 3.0, n)
+    p = SVRPredictor(engine=engine, window=window, max_samples=max_samples)
+    p.predict_sequence(x)
+    q = SVRPredictor(engine=engine, window=window, max_samples=max_samples)
+    q.load_state_dict(p.state_dict())
+    for pred in (p, q):
+        st_ = pred._st
+        npairs = int(st_.ints[I_NP])
+        want = np.concatenate([st_.D[s, : s + 1] for s in range(npairs)] or [np.empty(0)])
+        assert st_.Dtri[: want.shape[0]].tobytes() == want.tobytes()
+        assert np.array_equal(st_.D[:npairs, :npairs], st_.D[:npairs, :npairs].T)
+
+
 def test_fast_kernel_value_is_exp_poly7_above_its_floor() -> None:
     from sgeval.predictors._numba import numerics, warm
 

@@ -18,6 +18,8 @@ __all__ = ["MAX_TABLE_ENTRIES", "QLearningAgent"]
 MAX_TABLE_ENTRIES = 100_000_000
 """The largest Q-table (``n_states * n_actions``) the agent allocates; larger is refused."""
 
+_SMALL_ROW = 16  # up to this many actions a Q row is read as Python floats (faster)
+
 
 class QLearningAgent:
     """Tabular Q-learning (Watkins) with an epsilon-greedy behaviour policy.
@@ -124,6 +126,8 @@ class QLearningAgent:
 
     # -- validation of per-call indices (cheap: called once per action) --------
     def _state(self, name: str, s: Any) -> int:
+        if (type(s) is int or type(s) is np.int64) and 0 <= s < self.n_states:
+            return int(s)  # the common case, as the full test below decides it
         if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s < self.n_states:
             raise InputError(
                 f"{name} must be an integer in [0, {self.n_states}), got {describe(s)}"
@@ -131,6 +135,8 @@ class QLearningAgent:
         return int(s)
 
     def _action(self, a: Any) -> int:
+        if (type(a) is int or type(a) is np.int64) and 0 <= a < self.n_actions:
+            return int(a)
         if (
             isinstance(a, bool)
             or not isinstance(a, int | np.integer)
@@ -142,13 +148,20 @@ class QLearningAgent:
     # -- policy ----------------------------------------------------------------
     def act(self, s: Any) -> int:
         """Epsilon-greedy action in state ``s`` (random tie-breaking; see the class doc)."""
-        row = self.q[self._state("s", s)]
+        si = self._state("s", s)
         if self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
-        best = np.flatnonzero(row == row.max())
-        if best.shape[0] == 1:
+        if self.n_actions > _SMALL_ROW:
+            row = self.q[si]
+            best = np.flatnonzero(row == row.max()).tolist()
+        else:
+            # a short row is cheaper as Python floats (the same maximum and ties)
+            values = self.q[si].tolist()
+            top = max(values)
+            best = [a for a, v in enumerate(values) if v == top]
+        if len(best) == 1:
             return int(best[0])
-        return int(best[self.rng.integers(best.shape[0])])
+        return int(best[self.rng.integers(len(best))])
 
     def greedy(self, s: Any) -> int:
         """Greedy action in state ``s``; ties go to the lowest action index (no randomness)."""
@@ -175,7 +188,12 @@ class QLearningAgent:
         r = check_input("r", r)  # a real number within the bound keeps Q finite
         if not isinstance(terminated, bool | np.bool_):
             raise InputError(f"terminated must be a bool, got {describe(terminated)}")
-        target = r if terminated else r + self.gamma * float(self.q[sn].max())
+        if terminated:
+            target = r
+        elif self.n_actions <= _SMALL_ROW:  # the same maximum, cheaper as Python floats
+            target = r + self.gamma * max(self.q[sn].tolist())
+        else:
+            target = r + self.gamma * float(self.q[sn].max())
         td = target - float(self.q[si, ai])
         self.q[si, ai] += self.alpha * td
         return td

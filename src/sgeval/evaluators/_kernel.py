@@ -242,38 +242,36 @@ def closed_form(D: FloatArray, dG: Any, args: tuple[Any, ...], q: FloatArray) ->
     (``tests/evaluators/test_closed_form.py``): the additions, products and quotients
     are the same IEEE operations in the same order, compiled (:func:`index_args`,
     :func:`combine`), and ``exp``, ``expit`` and ``cbrt`` are the formulas' own NumPy
-    and SciPy calls, each on one contiguous array (a compiled ``exp`` need not give
-    NumPy's SIMD bits). ``dG`` (and ``EC``, ``EF``) are NaN where the method has none.
+    and SciPy calls, elementwise, each on one contiguous array that holds all of the
+    action's arguments of that function (a compiled ``exp`` need not give NumPy's SIMD
+    bits). ``dG`` (and ``EC``, ``EF``) are NaN where the method has none; ``ES`` and
+    ``ET`` are rows of those arrays.
     """
     method = q[Q_METHOD]
+    sig_args, exp_args = args
     with np.errstate(all="ignore"):  # the formulas' own errstates, taken together
-        neg_x, et, u, v, w, z = args
-        ES = expit(neg_x)
-        ET = np.exp(et)
-        if method == M_PREVIOUS:
-            u = np.exp(u)
-        elif method == M_PROTOTYPE:
-            u, v = np.exp(u), expit(v)
-        else:
-            u, v, w, z = np.exp(u), np.exp(v), np.exp(w), np.exp(z)
-        EC, EF, EP, prod = combine(ES, ET, u, v, w, z, q)
+        S = expit(sig_args)
+        X = np.exp(exp_args)
+        EC, EF, EP, prod = combine(S, X, q)
         E = np.cbrt(prod)
     if method != M_PROPOSED:
         dG = np.full_like(D, np.nan)  # only the proposed method uses the error trend
         if method == M_PREVIOUS:
             EC = EF = np.full_like(D, np.nan)
-    return dG, ES, EP, ET, EC, EF, E
+    return dG, S[0], EP, X[0], EC, EF, E
 
 
 @njit(cache=True, error_model="numpy")  # called inside stream_kernel, without the GIL
 def index_args(
     D: FloatArray, mu: FloatArray, delta: FloatArray, d: FloatArray, dG: Any, q: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The arguments of the closed forms' ``exp``/``expit``: ``(-x, -d / k, u, v, w, z)``
-    with ``ES = expit(-x)`` (Eq. 1) and, by method, previous ``EP = exp(u)`` (Eq. 4);
-    prototype ``EC = exp(u)``, ``EF = expit(v)`` (Eqs. 17-18); proposed the two bumps
-    of Eq. 14 ``exp(u)``, ``exp(v)`` and the two factors of Eq. 15 ``exp(w)``, ``exp(z)``
-    (the arrays a method does not use are empty).
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The arguments of the closed forms' ``expit`` and ``exp``, as two arrays of shape
+    ``(rows, n)``: ``(sig, ex)``.  ``ES = expit(sig[0])`` (Eq. 1, ``sig[0] = -x``) and
+    ``ET = exp(ex[0])`` (Eq. 7, ``ex[0] = -d / k``); then, by method, previous
+    ``EP = exp(ex[1])`` (Eq. 4); prototype ``EC = exp(ex[1])``, ``EF = expit(sig[1])``
+    (Eqs. 17-18); proposed the two bumps of Eq. 14 ``exp(ex[1])``, ``exp(ex[2])`` and
+    the two factors of Eq. 15 ``exp(ex[3])``, ``exp(ex[4])``.  One array per function
+    makes one NumPy call per function (:func:`closed_form`).
 
     Inputs are not checked: they are the kernel's finite 1-D arrays of one shape,
     ``delta <= max_value`` (the kernel saturates inputs at ``+-max_value``), ``d >= 0``."""
@@ -281,14 +279,8 @@ def index_args(
     method = q[Q_METHOD]
     max_value, N, k = q[Q_MAX], q[Q_N], q[Q_K]
     divide = q[Q_DIVIDE] > 0.0
-    neg_x = np.empty(n)
-    et = np.empty(n)
-    u = np.empty(n)
-    m = n if method != M_PREVIOUS else 0
-    v = np.empty(m)
-    m = n if method == M_PROPOSED else 0
-    w = np.empty(m)
-    z = np.empty(m)
+    sig = np.empty((2 if method == M_PROTOTYPE else 1, n))
+    ex = np.empty((5 if method == M_PROPOSED else 2, n))
     for j in range(n):
         # Eq. 1; at delta == max (width 0) the limit of a step at mu = max
         width = N * (max_value - delta[j])
@@ -302,49 +294,43 @@ def index_args(
             x = np.sign(offset) * np.inf
         if np.isnan(x):  # inf - inf or inf * 0: the sigmoid's midpoint
             x = 0.0
-        neg_x[j] = -x
-        et[j] = -d[j] / k
+        sig[0, j] = -x
+        ex[0, j] = -d[j] / k
         e = D[j]
         if method == M_PREVIOUS:
-            u[j] = -(e * e) / q[Q_S]
+            ex[1, j] = -(e * e) / q[Q_S]
         elif method == M_PROTOTYPE:
             if q[Q_SQUARED] > 0.0:
                 t = (abs(e) - q[Q_PC]) / q[Q_MC]
-                u[j] = -0.5 * t * t
+                ex[1, j] = -0.5 * t * t
             else:
                 t = abs(e) - q[Q_PC]
-                u[j] = -(t * t) / q[Q_MC]
-            v[j] = -(q[Q_MF] * (abs(e) - q[Q_PF]))
+                ex[1, j] = -(t * t) / q[Q_MC]
+            sig[1, j] = -(q[Q_MF] * (abs(e) - q[Q_PF]))
         else:
             g = dG[j]
             t = (abs(e) - q[Q_PC1]) / q[Q_MC1]
-            u[j] = -0.5 * t * t
+            ex[1, j] = -0.5 * t * t
             t = (abs(g) - q[Q_PC2]) / q[Q_MC2]
-            v[j] = -0.5 * t * t
+            ex[2, j] = -0.5 * t * t
             diff2 = (e - g) * (e - g)
             sum2 = (e + g) * (e + g)
             if q[Q_FEAR] == FEAR_ADDITIVE:
-                w[j] = -(diff2 + sum2) / q[Q_MF1]
+                ex[3, j] = -(diff2 + sum2) / q[Q_MF1]
             else:
-                w[j] = -diff2 / q[Q_MF1]
-            z[j] = -sum2 / q[Q_MF2]
-    return neg_x, et, u, v, w, z
+                ex[3, j] = -diff2 / q[Q_MF1]
+            ex[4, j] = -sum2 / q[Q_MF2]
+    return sig, ex
 
 
 @njit(cache=True, error_model="numpy")  # a few operations: keeps the GIL (no hand-over)
 def combine(
-    ES: FloatArray,
-    ET: FloatArray,
-    u: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    z: FloatArray,
-    q: FloatArray,
+    S: FloatArray, X: FloatArray, q: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``(EC, EF, EP, ES EP ET)`` from the values of :func:`index_args`' arguments (Eqs.
-    14-16, the product of Eq. 9, 0 where it is NaN); EC and EF are empty for the
-    previous method, whose ``EP`` is ``u``."""
-    n = ES.shape[0]
+    """``(EC, EF, EP, ES EP ET)`` from ``S = expit(sig)`` and ``X = exp(ex)`` of
+    :func:`index_args`' arguments (Eqs. 14-16, the product of Eq. 9, 0 where it is NaN);
+    EC and EF are empty for the previous method, whose ``EP`` is ``X[1]``."""
+    n = S.shape[1]
     method = q[Q_METHOD]
     m = n if method != M_PREVIOUS else 0
     EC = np.empty(m)
@@ -354,20 +340,20 @@ def combine(
     pF = q[Q_PF]
     for j in range(n):
         if method == M_PREVIOUS:
-            ep = u[j]
+            ep = X[1, j]
         else:
             if method == M_PROTOTYPE:
-                ec, ef = u[j], v[j]
+                ec, ef = X[1, j], S[1, j]
             else:
-                ec = 0.5 * u[j] + 0.5 * v[j]
+                ec = 0.5 * X[1, j] + 0.5 * X[2, j]
                 if q[Q_FEAR] == FEAR_MULTIPLICATIVE:
-                    ef = (pF * w[j] + (1.0 - pF)) * z[j]
+                    ef = (pF * X[3, j] + (1.0 - pF)) * X[4, j]
                 else:
-                    ef = pF * w[j] + (1.0 - pF) * z[j]
+                    ef = pF * X[3, j] + (1.0 - pF) * X[4, j]
             EC[j] = ec
             EF[j] = ef
             ep = 0.5 * (ec + ef)
         EP[j] = ep
-        p = ES[j] * ep * ET[j]
+        p = S[0, j] * ep * X[0, j]
         prod[j] = 0.0 if np.isnan(p) else p  # inf * 0 from two huge factors and a zero
     return EC, EF, EP, prod

@@ -3,7 +3,7 @@
 Numba counts references to every array it holds: each array taken out of a state
 tuple, and each array passed to a function that is not inlined, costs an atomic
 increment and decrement of the array's ``MemInfo`` (``NRT_incref`` and
-``NRT_decref``).  The engines pass their state tuples (:class:`.window.State` has 15
+``NRT_decref``).  The engines pass their state tuples (:class:`.window.State` has 16
 arrays) to a few functions per input and their arrays to a few helpers per solver
 iteration; in the compiled loop of one benchmark configuration, borrowing the two
 tuples alone cut the time per input by a third (docs/performance.md, "Reference counting

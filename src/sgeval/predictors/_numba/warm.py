@@ -102,19 +102,14 @@ def _axpy_rows(K: Any, beta: Any, fv: Any, lo: int, n: int) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _lower_triangle(D: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
-    """``K[s, t] = exp(-gamma D[s, t])`` for ``t <= s < n``.  The exps run in one flat
-    pass over ``buf`` (the triangle row after row): row by row, in the loop that needs
-    them, the short rows' remainders and the caller's register pressure made each exp
-    about 3x dearer (docs/performance.md)."""
-    k = 0
-    for s in range(n):
-        row_d = D[s]
-        for t in range(s + 1):
-            buf[k + t] = -gamma * row_d[t]
-        k += s + 1
+def _lower_triangle(Dtri: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
+    """``K[s, t] = exp(-gamma D[s, t])`` for ``t <= s < n``, from ``Dtri``, the triangle of
+    ``D`` row after row.  The exps run in one flat pass into ``buf`` (row by row, in the
+    loop that needs them, the short rows' remainders and the caller's register pressure
+    made each exp about 3x dearer; a pass that first scaled ``D``'s rows into ``buf`` cost
+    another 10-14%: docs/performance.md), then go to ``K``'s rows."""
     for k in range(n * (n + 1) // 2):
-        buf[k] = _kval(buf[k])
+        buf[k] = _kval(-gamma * Dtri[k])
     k = 0
     for s in range(n):
         row = K[s]
@@ -153,7 +148,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
             _axpy_rows(K, beta, fv, 0, n)
         else:
             # the lower triangle (half the exps), mirrored, then f row by row
-            _lower_triangle(D, K, sc.tri, n, gamma)
+            _lower_triangle(st.Dtri, K, sc.tri, n, gamma)
             for s in range(n):
                 for t in range(s):
                     K[t, s] = K[s, t]

@@ -85,6 +85,9 @@ class State(NamedTuple):
     """(ms,) squared norms of the pair inputs."""
     D: Any
     """(ms, ms) squared distances."""
+    Dtri: Any
+    """(ms (ms + 1) / 2,) their lower triangle, row after row (the fast engine's kernel
+    pass reads it in one flat loop)."""
     K: Any
     """(ms, ms) kernel values (exact engine: float32-rounded, libsvm's ``Qfloat``)."""
     qdiag: Any
@@ -138,8 +141,8 @@ class Scratch(NamedTuple):
     v1: Any
     """(ms d,) the difference vector of the prediction; the gamma rule's scratch."""
     tri: Any
-    """(ms (ms + 1) / 2,) fast engine: the kernel's lower triangle, row after row (the
-    exps' arguments, then their values)."""
+    """(ms (ms + 1) / 2,) fast engine: the kernel's lower triangle, row after row (its
+    values, before they go to ``K``)."""
 
 
 class Params(NamedTuple):
@@ -188,6 +191,7 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         Py=f64(ms),
         xsq=f64(ms),
         D=f64(ms, ms),
+        Dtri=f64(ms * (ms + 1) // 2),
         K=f64(ms, ms),
         qdiag=f64(ms),
         kvalid=np.zeros(ms, dtype=np.int8),
@@ -319,6 +323,7 @@ def push(st: State, pr: Params, psi: float) -> None:
     Py = st.Py
     xsq = st.xsq
     D = st.D
+    Dtri = st.Dtri
     K = st.K
     ap = st.ap
     an = st.an
@@ -342,6 +347,12 @@ def push(st: State, pr: Params, psi: float) -> None:
                 for c in range(ms - 1):
                     D[r, c] = D[r + 1, c + 1]
                     K[r, c] = K[r + 1, c + 1]
+                # row r + 1 of the triangle less its first entry becomes row r (forward:
+                # every entry moves to a lower index)
+                src = (r + 1) * (r + 2) // 2 + 1
+                dst = r * (r + 1) // 2
+                for c in range(r + 1):
+                    Dtri[dst + c] = Dtri[src + c]
             s = ms - 1
             ap[s] = keep_p
             an[s] = keep_n
@@ -372,6 +383,9 @@ def push(st: State, pr: Params, psi: float) -> None:
             drow[t] = (xsq[s] + xsq[t]) - 2.0 * drow[t]
         for t in range(s):
             D[t, s] = drow[t]
+        base = s * (s + 1) // 2
+        for t in range(s + 1):
+            Dtri[base + t] = drow[t]
         st.kvalid[s] = 0
     append_history(hist, ints, psi)
     ints[I_CACHED] = 0
