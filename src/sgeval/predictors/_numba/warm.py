@@ -106,8 +106,8 @@ def _lower_triangle(Dtri: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
     """``K[s, t] = exp(-gamma D[s, t])`` for ``t <= s < n``, from ``Dtri``, the triangle of
     ``D`` row after row.  The exps run in one flat pass into ``buf`` (row by row, in the
     loop that needs them, the short rows' remainders and the caller's register pressure
-    made each exp about 3x dearer; a pass that first scaled ``D``'s rows into ``buf`` cost
-    another 10-14%: docs/performance.md), then go to ``K``'s rows."""
+    made each exp about 3x dearer; a first pass that scaled ``D``'s rows into ``buf``
+    made the whole 9-16% dearer: docs/performance.md), then go to ``K``'s rows."""
     for k in range(n * (n + 1) // 2):
         buf[k] = _kval(-gamma * Dtri[k])
     k = 0
