@@ -193,7 +193,7 @@ def test_act_and_update_equal_the_numpy_reference(
     # Rows of up to 16 actions are read as Python floats, longer ones with NumPy; either
     # way the action, the draws (the generator's state after) and the TD error must be
     # those of the NumPy statement, ties and signed zeros included.
-    q = np.array(levels[: 3 * n_actions] * 3)[: 3 * n_actions].reshape(3, n_actions)
+    q = np.resize(np.array(levels), (3, n_actions))  # the levels, repeated as needed
     agents = [QLearningAgent(3, n_actions, epsilon=epsilon, seed=seed) for _ in range(2)]
     for agent in agents:
         agent.q[:] = q

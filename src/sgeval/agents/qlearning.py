@@ -126,24 +126,10 @@ class QLearningAgent:
 
     # -- validation of per-call indices (cheap: called once per action) --------
     def _state(self, name: str, s: Any) -> int:
-        if (type(s) is int or type(s) is np.int64) and 0 <= s < self.n_states:
-            return int(s)  # the common case, as the full test below decides it
-        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s < self.n_states:
-            raise InputError(
-                f"{name} must be an integer in [0, {self.n_states}), got {describe(s)}"
-            )
-        return int(s)
+        return _index(name, s, self.n_states)
 
     def _action(self, a: Any) -> int:
-        if (type(a) is int or type(a) is np.int64) and 0 <= a < self.n_actions:
-            return int(a)
-        if (
-            isinstance(a, bool)
-            or not isinstance(a, int | np.integer)
-            or not 0 <= a < self.n_actions
-        ):
-            raise InputError(f"a must be an integer in [0, {self.n_actions}), got {describe(a)}")
-        return int(a)
+        return _index("a", a, self.n_actions)
 
     # -- policy ----------------------------------------------------------------
     def act(self, s: Any) -> int:
@@ -261,3 +247,13 @@ class QLearningAgent:
             f"alpha={self.alpha}, gamma={self.gamma}, epsilon={self.epsilon}, "
             f"q_init={self.q_init}, seed={self.seed})"
         )
+
+
+def _index(name: str, value: Any, size: int) -> int:
+    """``value`` as an index into ``size`` entries: an integer (not a bool) in
+    ``[0, size)``, else an :class:`~sgeval.errors.InputError` naming ``name``."""
+    if (type(value) is int or type(value) is np.int64) and 0 <= value < size:
+        return int(value)  # the common case, as the full test below decides it
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not 0 <= value < size:
+        raise InputError(f"{name} must be an integer in [0, {size}), got {describe(value)}")
+    return int(value)
