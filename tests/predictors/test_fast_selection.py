@@ -4,7 +4,9 @@ Each pass reduces int64 keys: a value's ordered bits with the low ``b`` bits rep
 the variable's position (``warm`` module docstring).  The reference here computes the
 values with NumPy and applies the rule directly: among the variables whose values agree
 with the extreme in all but their last ``b`` bits, the first in libsvm's scan order
-(``alpha_0, alpha*_0, alpha_1, ...``); with exact ties that is libsvm's own rule.
+(``alpha_0, alpha*_0, alpha_1, ...``); with exact ties that is libsvm's own rule.  The
+first pass keys one variable per pair: alpha*_c where it is in ``I_up`` (its value is
+never below alpha_c's), else alpha_c, so the reference drops alpha_c's candidacy there.
 """
 
 from __future__ import annotations
@@ -40,17 +42,17 @@ def _to_variable(pos: int, n: int) -> int:
 
 
 def _state(draw_ap: list[int], draw_an: list[int], g: list[float]) -> tuple[np.ndarray, ...]:
-    """Multipliers on a bound or free (codes 0, 1, 2) and ``g = gp + f`` (gp = g, f = 0)."""
+    """Multipliers on a bound or free (codes 0, 1, 2) and the gradients ``g`` of the alphas."""
     levels = np.array([0.0, C, 0.4])
     ap = levels[np.asarray(draw_ap)]
     an = levels[np.asarray(draw_an)]
-    gp = np.asarray(g, dtype=np.float64)
-    return ap, an, gp, np.zeros_like(gp)
+    return ap, an, np.asarray(g, dtype=np.float64)
 
 
 def _violator_values(ap: np.ndarray, an: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``-y G`` over ``I_up`` in scan order, alpha_c left out where alpha*_c is in ``I_up``."""
     v = np.empty(2 * g.size)
-    v[0::2] = np.where(ap < C, -g, -np.inf)
+    v[0::2] = np.where((ap < C) & ~(an > 0.0), -g, -np.inf)
     v[1::2] = np.where(an > 0.0, TWO_EPS - g, -np.inf)
     return v
 
@@ -76,6 +78,8 @@ def _partner_gains(
 values = st.one_of(
     st.floats(-3.0, 3.0, allow_nan=False),
     st.sampled_from([-0.5, 0.0, 0.25, 1.0]),  # exact ties: libsvm's first-of-equal rule
+    # so large that a pair's two values share a key's bucket (2 epsilon below 2^b ulps)
+    st.sampled_from([-3e15, -1e13, 1e13, 3e15]),
 )
 
 
@@ -83,18 +87,19 @@ values = st.one_of(
 @given(st.data(), st.integers(1, 100))
 def test_violator_is_the_first_variable_of_the_largest_bucket(data: st.DataObject, n: int) -> None:
     codes = st.lists(st.integers(0, 2), min_size=n, max_size=n)
-    ap, an, gp, fv = _state(
+    ap, an, g = _state(
         data.draw(codes), data.draw(codes), data.draw(st.lists(values, min_size=n, max_size=n))
     )
     bits = warm._position_bits(2 * n)
-    v = _violator_values(ap, an, gp)
+    v = _violator_values(ap, an, g)
     expected = _to_variable(_first_in_bucket(v, bits, True, -np.inf), n)
-    got, m2 = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
+    got, m2 = warm._violator(n, ap, an, g, C, TWO_EPS, bits)
     assert got == expected
-    assert m2 == _low_max(ap, an, gp)
-    if got != -1:  # the chosen value is within 2^bits ulps of the maximum
+    assert m2 == _low_max(ap, an, g)
+    if got != -1:  # the chosen value is within 2^bits ulps of the maximum over I_up
         chosen = v[2 * (got % n) + (got >= n)]
-        assert 0.0 <= v.max() - chosen <= 2.0**bits * np.spacing(abs(v.max()))
+        full = np.concatenate([np.where(ap < C, -g, -np.inf), v[1::2]]).max()
+        assert 0.0 <= full - chosen <= 2.0**bits * np.spacing(abs(full))
 
 
 @settings(max_examples=300, deadline=None)
@@ -103,15 +108,15 @@ def test_partner_is_the_first_variable_of_the_largest_decrease_bucket(
     data: st.DataObject, n: int, gmax: float
 ) -> None:
     codes = st.lists(st.integers(0, 2), min_size=n, max_size=n)
-    ap, an, gp, fv = _state(
+    ap, an, g = _state(
         data.draw(codes), data.draw(codes), data.draw(st.lists(values, min_size=n, max_size=n))
     )
     inv = np.asarray(data.draw(st.lists(st.sampled_from([0.5, 1.0, 2.0]), min_size=n, max_size=n)))
     R = inv[None, :].copy()
     bits = warm._position_bits(2 * n)
-    o = _partner_gains(ap, an, gp, inv, gmax)
+    o = _partner_gains(ap, an, g, inv, gmax)
     expected = _to_variable(_first_in_bucket(o, bits, True, -1.0), n)
-    assert warm._partner(n, ap, an, gp, fv, R, 0, gmax, C, TWO_EPS, bits) == expected
+    assert warm._partner(n, ap, an, g, R, 0, gmax, C, TWO_EPS, bits) == expected
 
 
 def test_distinct_values_give_the_plain_first_extreme() -> None:
@@ -120,30 +125,29 @@ def test_distinct_values_give_the_plain_first_extreme() -> None:
     for n in (1, 7, 50, 100):
         ap = rng.choice([0.0, 0.4], n)
         an = rng.choice([0.4, C], n)
-        gp = rng.uniform(-2.0, 2.0, n)
-        fv = np.zeros(n)
+        g = rng.uniform(-2.0, 2.0, n)
         bits = warm._position_bits(2 * n)
-        v = _violator_values(ap, an, gp)
-        i, _ = warm._violator(n, ap, an, gp, fv, C, TWO_EPS, bits)
+        v = _violator_values(ap, an, g)
+        i, _ = warm._violator(n, ap, an, g, C, TWO_EPS, bits)
         assert i == _to_variable(int(np.argmax(v)), n)
-        o = _partner_gains(ap, an, gp, np.ones(n), 2.0)
-        j = warm._partner(n, ap, an, gp, fv, np.ones((1, n)), 0, 2.0, C, TWO_EPS, bits)
+        o = _partner_gains(ap, an, g, np.ones(n), 2.0)
+        j = warm._partner(n, ap, an, g, np.ones((1, n)), 0, 2.0, C, TWO_EPS, bits)
         assert j == _to_variable(int(np.argmax(o)), n)
 
 
 def test_empty_working_sets_return_minus_one() -> None:
     n = 4
-    gp, fv = np.linspace(-1.0, 1.0, n), np.zeros(n)
+    g = np.linspace(-1.0, 1.0, n)
     bits = warm._position_bits(2 * n)
     # I_up is empty when every alpha is at C and every alpha* at 0
-    i, _ = warm._violator(n, np.full(n, C), np.zeros(n), gp, fv, C, TWO_EPS, bits)
+    i, _ = warm._violator(n, np.full(n, C), np.zeros(n), g, C, TWO_EPS, bits)
     assert i == -1
     # I_low is empty when every alpha is 0 and every alpha* at C: its maximum is -inf
     # (so solve stops), and no partner decreases the objective
-    _, m2 = warm._violator(n, np.zeros(n), np.full(n, C), gp, fv, C, TWO_EPS, bits)
+    _, m2 = warm._violator(n, np.zeros(n), np.full(n, C), g, C, TWO_EPS, bits)
     assert m2 == -np.inf
     R = np.ones((1, n))
-    assert warm._partner(n, np.zeros(n), np.full(n, C), gp, fv, R, 0, 2.0, C, TWO_EPS, bits) == -1
+    assert warm._partner(n, np.zeros(n), np.full(n, C), g, R, 0, 2.0, C, TWO_EPS, bits) == -1
 
 
 @given(st.floats(allow_nan=False), st.floats(allow_nan=False))

@@ -93,22 +93,22 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     for psi in 2.5 * rng.uniform(-1.0, 1.0, 60):
         p.update(float(psi))
     p.predict_next()  # a solved state: multipliers at both bounds and free
-    st, sc = p._st, p._sc
+    st = p._st
     n = int(st.ints[I_NP])
     C, two_eps = p._pr.C, 2.0 * p._pr.epsilon
     bits = warm._position_bits(2 * n)
     for c in range(n):
-        sc.gp[c] = p._pr.epsilon - st.Py[c]
         warm._recip_row(st, c, n)
     for shift in np.linspace(-0.3, 0.3, 7):  # off the optimum: violators on both sides
         fv = st.fv[:n] + shift * rng.standard_normal(n)
-        args = (n, st.ap, st.an, sc.gp, fv, C, two_eps, bits)
+        G = (p._pr.epsilon - st.Py[:n]) + fv  # the gradients of the alphas
+        args = (n, st.ap, st.an, G, C, two_eps, bits)
         i, m2 = warm._violator(*args)
         assert (i, m2) == plain["_violator"](*args)
         b = (n, st.ap, st.an, st.Py, fv, C, p._pr.epsilon)
         assert warm._rho_bounds(*b) == plain["_rho_bounds"](*b)
-        g = sc.gp[i % n] + fv[i % n]
+        g = G[i % n]
         gmax = -g if i < n else two_eps - g
         for ci in range(n):
-            a = (n, st.ap, st.an, sc.gp, fv, st.R, ci, gmax, C, two_eps, bits)
+            a = (n, st.ap, st.an, G, st.R, ci, gmax, C, two_eps, bits)
             assert warm._partner(*a) == plain["_partner"](*a)

@@ -170,9 +170,14 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
         st.qdiag[s] = K[s, s]
         st.kvalid[s] = 1
         st.rvalid[s] = 0
-        for t in range(n):  # the new column of the reciprocal rows held
-            if st.rvalid[t] == 1:
-                st.R[t, s] = _recip(st.qdiag[t] + st.qdiag[s] - 2.0 * K[t, s])
+        # the new column of R: its divisions in one vector pass, then stored in every
+        # row (a row not held is recomputed whole when it is needed)
+        col = sc.v1
+        qs = st.qdiag[s]
+        for t in range(n):
+            col[t] = _recip(st.qdiag[t] + qs - 2.0 * row[t])
+        for t in range(n):
+            st.R[t, s] = col[t]
     nvalid = st.ints[I_FV]
     if nvalid == 0:
         for t in range(n):
@@ -228,45 +233,50 @@ def _variable(pos: int, n: int) -> int:
 
 @njit(cache=True, error_model="numpy", fastmath=set(NO_NAN))
 def _violator(
-    n: int, ap: Any, an: Any, gp: Any, fv: Any, C: float, two_eps: float, bits: int
+    n: int, ap: Any, an: Any, G: Any, C: float, two_eps: float, bits: int
 ) -> tuple[int, float]:
     """WSS 2's first variable (``c``: alpha_c, ``n + c``: alpha*_c), the maximum of
     ``-y G`` over ``I_up`` (the first of equal keys, module docstring; -1 when ``I_up``
     is empty), and the maximum of ``y G`` over ``I_low`` (``-inf`` when it is empty),
-    which the stopping rule needs.  One vector reduction of int64 keys and one of
-    doubles (loads only, so the vectoriser needs no aliasing checks); positions count
-    down, so the largest key is the first."""
+    which the stopping rule needs; ``G`` holds the gradients of the alphas.  One vector
+    reduction of int64 keys and one of doubles (loads only, so the vectoriser needs no
+    aliasing checks); positions count down, so the largest key is the first.
+
+    One key per pair: where alpha*_c is in ``I_up`` its value ``2 epsilon - g`` is never
+    below alpha_c's ``-g``, so the pair's candidate is alpha*_c, else alpha_c (if in
+    ``I_up``).  The same choice as two keys per pair unless the two values of one pair
+    share a key's bucket (``|g| > 2 epsilon 2^(52 - b)``), where alpha* is taken instead
+    of the first in scan order.  Likewise ``y G`` over ``I_low`` is ``g`` where alpha_c
+    is in it, which is never below alpha*_c's ``g - 2 epsilon``."""
     low = (1 << bits) - 1
     top = ~low
     kmax = _KEY_MIN
     m2 = -np.inf
     for c in range(n):
-        g = gp[c] + fv[c]  # G of alpha_c (y = +1); alpha*_c has G = 2 epsilon - g
-        h = two_eps - g
-        v1 = select(ap[c] < C, -g, -np.inf)
-        v2 = select(an[c] > 0.0, h, -np.inf)
-        k1 = (ordered_bits(v1) & top) | (low - 2 * c)
-        k2 = (ordered_bits(v2) & top) | (low - 2 * c - 1)
-        kmax = max(kmax, max(k1, k2))
-        m2 = vmax(m2, vmax(select(ap[c] > 0.0, g, -np.inf), select(an[c] < C, -h, -np.inf)))
+        g = G[c]  # G of alpha_c (y = +1); alpha*_c has G = 2 epsilon - g
+        star = an[c] > 0.0
+        v = select(star, two_eps - g, select(ap[c] < C, -g, -np.inf))
+        kmax = max(kmax, (ordered_bits(v) & top) | (low - 2 * c - star))
+        m2 = vmax(m2, select(ap[c] > 0.0, g, select(an[c] < C, g - two_eps, -np.inf)))
     if (kmax & top) == (ordered_bits(-np.inf) & top):
         return -1, m2
     return _variable(low - (kmax & low), n), m2
 
 
-@njit(cache=True, error_model="numpy")
-def _step(n: int, fv: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> None:
-    """``f += K_i dbi + K_j dbj`` (a separate pass: fused with the next selection, the
-    loop vectorises but ran at 0.80-0.95x of the two passes, docs/performance.md)."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _step(n: int, G: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> None:
+    """``G += K_i dbi + K_j dbj``, the gradients after a step (a pass of its own: fused
+    with the next selection, the loop vectorises but ran at 0.80-0.95x of the two passes;
+    inlined, it saves a call per iteration: docs/performance.md)."""
     for c in range(n):
-        fv[c] += K[ci, c] * dbi + K[cj, c] * dbj
+        G[c] += K[ci, c] * dbi + K[cj, c] * dbj
 
 
 @njit(cache=True, inline="always")
 def _gain(
     a: float, b: float, g: float, inv: float, gmax: float, C: float, two_eps: float
 ) -> tuple[float, bool]:
-    """For the pair with ``alpha = a``, ``alpha* = b``, ``g = gp + f`` and ``inv = R[ci, c]``
+    """For the pair with ``alpha = a``, ``alpha* = b``, gradient ``g`` and ``inv = R[ci, c]``
     (``R = 1 / quad``): the larger of the objective decreases ``(gd^2) inv`` of alpha and
     alpha* (each ``-1`` unless in ``I_low`` with ``gd > 0``), and whether it is alpha's.
 
@@ -290,8 +300,7 @@ def _partner(
     n: int,
     ap: Any,
     an: Any,
-    gp: Any,
-    fv: Any,
+    G: Any,
     R: Any,
     ci: int,
     gmax: float,
@@ -311,7 +320,7 @@ def _partner(
     top = ~low
     kmax = _KEY_MIN
     for c in range(n):
-        p, first = _gain(ap[c], an[c], gp[c] + fv[c], R[ci, c], gmax, C, two_eps)
+        p, first = _gain(ap[c], an[c], G[c], R[ci, c], gmax, C, two_eps)
         k = (float_to_bits(p) & top) | (low - 2 * c - 1 + first)
         kmax = max(kmax, k)
     if kmax < 0:
@@ -324,12 +333,14 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     """WSS-2 SMO on the epsilon-SVR dual, started from ``st.ap``/``st.an``.
 
     The ``2l`` variables are ``alpha_c`` (y = +1) and ``alpha*_c`` (y = -1); their
-    gradients are ``epsilon - y_c + f_c`` and ``epsilon + y_c - f_c`` with
+    gradients are ``G_c = epsilon - y_c + f_c`` and ``2 epsilon - G_c`` with
     ``f = K (alpha - alpha*)`` in ``st.fv`` (up to date on entry, see
-    :func:`kernel`).  Stops when the maximal violating pair is below ``tol`` (or
-    after ``max_iter`` iterations, -1: no limit).  Afterwards multipliers within a
-    relative 1e-12 of a bound are put on it, so that round-off does not make
-    spurious free variables for the intercept rule.
+    :func:`kernel`).  The solve keeps ``G`` itself (in ``sc.gp``), so each pass reads
+    one array where ``epsilon - y`` and ``f`` were two; ``f`` is ``G - (epsilon - y)``
+    afterwards.  Stops when the maximal violating pair is below ``tol`` (or after
+    ``max_iter`` iterations, -1: no limit).  Afterwards multipliers within a relative
+    1e-12 of a bound are put on it, so that round-off does not make spurious free
+    variables for the intercept rule.
 
     Returns:
         ``(rho, n_iter)``; ``ap``/``an`` hold the solution and ``sc.beta`` the
@@ -345,29 +356,29 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     K = st.K
     qdiag = st.qdiag
     beta = sc.beta
-    gp = sc.gp  # epsilon - y_c: G of alpha_c is gp + f
+    G = sc.gp  # G of alpha_c; alpha*_c has 2 epsilon - G_c
     two_eps = 2.0 * epsilon
     for c in range(n):
-        gp[c] = epsilon - st.Py[c]
+        G[c] = (epsilon - st.Py[c]) + fv[c]
     bits = _position_bits(2 * n)
-    i, m2 = _violator(n, ap, an, gp, fv, C, two_eps, bits)
+    i, m2 = _violator(n, ap, an, G, C, two_eps, bits)
     it = 0
     while i != -1 and (max_iter == -1 or it < max_iter):
         ci = i if i < n else i - n
-        g = gp[ci] + fv[ci]  # as _violator forms it; f does not change until the step
+        g = G[ci]
         gmax = -g if i < n else two_eps - g  # -y G of the chosen variable
         if gmax + m2 < tol:  # the maximal violating pair is below tol: converged
             break
         qdi = qdiag[ci]
         if st.rvalid[ci] == 0:
             _recip_row(st, ci, n)
-        j = _partner(n, ap, an, gp, fv, st.R, ci, gmax, C, two_eps, bits)
+        j = _partner(n, ap, an, G, st.R, ci, gmax, C, two_eps, bits)
         if j == -1:
             break
         cj = j if j < n else j - n
         it += 1
         gi = g if i < n else two_eps - g
-        gj = gp[cj] + fv[cj]
+        gj = G[cj]
         gj = gj if j < n else two_eps - gj
         old_ai = ap[ci] if i < n else an[ci]
         old_aj = ap[cj] if j < n else an[cj]
@@ -385,8 +396,10 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
             an[cj] = aj
         dbi = (ai - old_ai) if i < n else (old_ai - ai)
         dbj = (aj - old_aj) if j < n else (old_aj - aj)
-        _step(n, fv, K, ci, cj, dbi, dbj)
-        i, m2 = _violator(n, ap, an, gp, fv, C, two_eps, bits)
+        _step(n, G, K, ci, cj, dbi, dbj)
+        i, m2 = _violator(n, ap, an, G, C, two_eps, bits)
+    for c in range(n):
+        fv[c] = G[c] - (epsilon - st.Py[c])
     _snap(n, ap, an, fv, K, C)
     for c in range(n):
         beta[c] = ap[c] - an[c]

@@ -135,11 +135,13 @@ class Scratch(NamedTuple):
     beta: Any
     """(ms,) fast engine: ``alpha - alpha*``."""
     gp: Any
-    """(ms,) fast engine: ``epsilon - y`` (and the Toeplitz kernel row)."""
+    """(ms,) fast engine: the gradients ``epsilon - y + f`` of the alphas during a solve
+    (and the Toeplitz kernel row before it)."""
     v0: Any
     """(ms d,) the query point; the gamma rule's copy of ``X``."""
     v1: Any
-    """(ms d,) the difference vector of the prediction; the gamma rule's scratch."""
+    """(ms d,) the difference vector of the prediction; the gamma rule's scratch; the fast
+    engine's new column of ``R``."""
     tri: Any
     """(ms (ms + 1) / 2,) fast engine: the kernel's lower triangle, row after row (its
     values, before they go to ``K``)."""
