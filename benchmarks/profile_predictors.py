@@ -52,8 +52,8 @@ def fast_iterations(features: str, gamma: str | float, streams: np.ndarray) -> l
             if n >= pr.min_samples:
                 g = pr.gamma if pr.gamma > 0 else window.scale_gamma(st.PX, n, sc.v0, sc.v1)
                 sc.beta[:n] = st.ap[:n] - st.an[:n]
-                warm.kernel(st, sc, n, g, pr.time_features)
-                _, it = warm.solve(st, sc, pr, n)
+                toeplitz = warm.kernel(st, sc, n, g, pr.time_features)
+                _, it = warm.solve(st, sc, pr, n, toeplitz)
                 its.append(it)
             p.update(float(psi))
     return its

@@ -21,7 +21,7 @@ import sgeval.predictors._numba as numba_pkg
 from sgeval.predictors import SVRPredictor
 from sgeval.predictors._numba import warm
 from sgeval.predictors._numba.numerics import NO_NAN
-from sgeval.predictors._numba.window import I_NP
+from sgeval.predictors._numba.window import F_KGAMMA, I_NP
 
 MODULES = [
     importlib.import_module(f"{numba_pkg.__name__}.{m.name}")
@@ -93,12 +93,14 @@ def test_flagged_passes_pick_what_the_plain_ones_pick(features: str) -> None:
     for psi in 2.5 * rng.uniform(-1.0, 1.0, 60):
         p.update(float(psi))
     p.predict_next()  # a solved state: multipliers at both bounds and free
-    st = p._st
+    st, sc = p._st, p._sc
     n = int(st.ints[I_NP])
     C, two_eps = p._pr.C, 2.0 * p._pr.epsilon
     bits = warm._position_bits(2 * n)
+    # the same gamma again: every kernel row in K (a Toeplitz kernel was left in sc.toe)
+    assert not warm.kernel(st, sc, n, float(st.fl[F_KGAMMA]), features == "time")
     for c in range(n):
-        warm._recip_row(st, c, n)
+        warm._recip_row(st, st.K[c], c, n)
     for shift in np.linspace(-0.3, 0.3, 7):  # off the optimum: violators on both sides
         fv = st.fv[:n] + shift * rng.standard_normal(n)
         G = (p._pr.epsilon - st.Py[:n]) + fv  # the gradients of the alphas

@@ -530,6 +530,35 @@ def test_distance_triangle_is_the_lower_triangle_of_d(
         assert np.array_equal(st_.D[:npairs, :npairs], st_.D[:npairs, :npairs].T)
 
 
+@given(
+    gamma=st.one_of(st.just("scale"), st.floats(0.01, 5.0)),
+    max_samples=st.integers(2, 40),
+    n=st.integers(0, 60),
+    seed=st.integers(0, 2**16),
+)
+@settings(max_examples=40, deadline=None)
+def test_toeplitz_rows_are_the_kernel_rows(
+    gamma: str | float, max_samples: int, n: int, seed: int
+) -> None:
+    # With time features a new gamma leaves the kernel in Scratch.toe; its row views are
+    # bit for bit the rows that K holds once the same gamma computes them there.
+    from sgeval.predictors._numba import warm
+    from sgeval.predictors._numba.window import F_KGAMMA, I_NP, scale_gamma
+
+    x = np.random.default_rng(seed).uniform(-3.0, 3.0, n)
+    p = SVRPredictor(engine="fast", features="time", gamma=gamma, max_samples=max_samples)
+    p.predict_sequence(x)
+    st_, sc_ = p._st, p._sc
+    npairs = int(st_.ints[I_NP])
+    g = p._pr.gamma if p._pr.gamma > 0 else scale_gamma(st_.PX, npairs, sc_.v0, sc_.v1)
+    st_.fl[F_KGAMMA] = np.nan  # a new gamma
+    assert warm.kernel(st_, sc_, npairs, g, True) == (npairs > 0)
+    rows = [warm.row_of(st_.K, sc_.toe, True, s)[:npairs].copy() for s in range(npairs)]
+    assert not warm.kernel(st_, sc_, npairs, g, True)  # the same gamma: the rows go to K
+    for s in range(npairs):
+        assert rows[s].tobytes() == st_.K[s, :npairs].tobytes()
+
+
 def test_fast_kernel_value_is_exp_poly7_above_its_floor() -> None:
     from sgeval.predictors._numba import numerics, warm
 

@@ -66,11 +66,10 @@ from sgeval.predictors._numba.window import (
     Params,
     Scratch,
     State,
-    fill_toeplitz,
     is_toeplitz,
 )
 
-__all__ = ["SNAP", "fit", "kernel", "predict", "solve"]
+__all__ = ["SNAP", "fit", "kernel", "predict", "row_of", "solve"]
 
 SNAP = 1e-12  # relative distance to a bound that counts as the bound
 
@@ -102,6 +101,29 @@ def _axpy_rows(K: Any, beta: Any, fv: Any, lo: int, n: int) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def _axpy_toeplitz(toe: Any, beta: Any, fv: Any, n: int) -> None:
+    """:func:`_axpy_rows` for the Toeplitz kernel held in ``toe`` (Scratch.toe): the same
+    values in the same order, read from one short row instead of ``n`` rows of ``K``."""
+    mid = toe.shape[0] // 2
+    for s in range(n):
+        b = beta[s]
+        if b != 0.0:
+            row = toe[mid - s :]
+            for t in range(n):
+                fv[t] += row[t] * b
+
+
+@njit(cache=True, inline="always")
+def row_of(K: Any, toe: Any, toeplitz: bool, c: int) -> Any:
+    """Row ``c`` of the kernel: ``K[c]``, or its view in ``toe`` when :func:`kernel` left
+    a Toeplitz kernel there (the same values; entries from ``n`` on are not the row's)."""
+    if toeplitz:
+        mid = toe.shape[0] // 2
+        return toe[mid - c : mid - c + K.shape[1]]
+    return K[c]
+
+
+@njit(cache=True, error_model="numpy")
 def _lower_triangle(Dtri: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
     """``K[s, t] = exp(-gamma D[s, t])`` for ``t <= s < n``, from ``Dtri``, the triangle of
     ``D`` row after row.  The exps run in one flat pass into ``buf`` (row by row, in the
@@ -119,13 +141,17 @@ def _lower_triangle(Dtri: Any, K: Any, buf: Any, n: int, gamma: float) -> None:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) -> None:
+def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) -> bool:
     """Bring the kernel rows and ``f = K beta`` (``beta = sc.beta``) up to date.
 
-    When gamma changed every row is recomputed (``n`` exps with time features,
-    whose kernel is Toeplitz, else the lower triangle, mirrored) and ``f`` is
-    rebuilt.  Otherwise only rows not yet valid are computed
+    When gamma changed every row is recomputed (the lower triangle, mirrored) and ``f``
+    is rebuilt.  With time features that kernel is Toeplitz: its ``n`` values go to
+    ``sc.toe`` instead of ``K``, whose rows are then marked not valid, and the solve
+    reads its rows there (:func:`row_of`).  Otherwise only rows not yet valid are computed
     and mirrored, and ``f`` is recomputed where it is stale.
+
+    Returns:
+        Whether the rows are in ``sc.toe`` (else in ``st.K``) until the next call.
     """
     K = st.K
     D = st.D
@@ -140,12 +166,19 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
         for t in range(n):
             fv[t] = 0.0
         if is_toeplitz(st.PX, n, time_features):
-            e = sc.gp
+            toe = sc.toe
+            mid = toe.shape[0] // 2
             row_d = D[0]  # D[0, k] = k^2 = D[s, s + k]
             for t in range(n):
-                e[t] = _kval(-gamma * row_d[t])
-            fill_toeplitz(K, e, n)
-            _axpy_rows(K, beta, fv, 0, n)
+                toe[mid + t] = _kval(-gamma * row_d[t])
+            for t in range(1, n):
+                toe[mid - t] = toe[mid + t]
+            _axpy_toeplitz(toe, beta, fv, n)
+            for s in range(n):
+                st.qdiag[s] = toe[mid]
+                st.kvalid[s] = 0  # a later call with this gamma computes them in K
+            st.ints[I_FV] = n
+            return True
         else:
             # the lower triangle (half the exps), mirrored, then f row by row
             _lower_triangle(st.Dtri, K, sc.tri, n, gamma)
@@ -157,7 +190,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
             st.qdiag[s] = K[s, s]
             st.kvalid[s] = 1
         st.ints[I_FV] = n
-        return
+        return False
     for s in range(n):
         if st.kvalid[s] == 1:
             continue
@@ -192,6 +225,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
                 v += row[e2] * beta[e2]
             fv[c] = v
     st.ints[I_FV] = n
+    return False
 
 
 # --------------------------------------------------------------------------- solver
@@ -204,11 +238,12 @@ def _recip(quad: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _recip_row(st: State, ci: int, n: int) -> None:
-    """Row ``ci`` of ``R`` (vectorised divisions, once per row and kernel)."""
+def _recip_row(st: State, Ki: Any, ci: int, n: int) -> None:
+    """Row ``ci`` of ``R`` from the kernel's row ``Ki`` (vectorised divisions, once per
+    row and kernel)."""
     qdi = st.qdiag[ci]
     for c in range(n):
-        st.R[ci, c] = _recip(qdi + st.qdiag[c] - 2.0 * st.K[ci, c])
+        st.R[ci, c] = _recip(qdi + st.qdiag[c] - 2.0 * Ki[c])
     st.rvalid[ci] = 1
 
 
@@ -264,12 +299,13 @@ def _violator(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step(n: int, G: Any, K: Any, ci: int, cj: int, dbi: float, dbj: float) -> None:
-    """``G += K_i dbi + K_j dbj``, the gradients after a step (a pass of its own: fused
-    with the next selection, the loop vectorises but ran at 0.80-0.95x of the two passes;
-    inlined, it saves a call per iteration: docs/performance.md)."""
+def _step(n: int, G: Any, Ki: Any, Kj: Any, dbi: float, dbj: float) -> None:
+    """``G += K_i dbi + K_j dbj``, the gradients after a step, from the kernel's rows
+    (a pass of its own: fused with the next selection, the loop vectorises but ran at
+    0.80-0.95x of the two passes; inlined, it saves a call per iteration:
+    docs/performance.md)."""
     for c in range(n):
-        G[c] += K[ci, c] * dbi + K[cj, c] * dbj
+        G[c] += Ki[c] * dbi + Kj[c] * dbj
 
 
 @njit(cache=True, inline="always")
@@ -329,8 +365,9 @@ def _partner(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
-    """WSS-2 SMO on the epsilon-SVR dual, started from ``st.ap``/``st.an``.
+def solve(st: State, sc: Scratch, pr: Params, n: int, toeplitz: bool) -> tuple[float, int]:
+    """WSS-2 SMO on the epsilon-SVR dual, started from ``st.ap``/``st.an``, with the
+    kernel's rows where :func:`kernel` left them (``toeplitz``: its return value).
 
     The ``2l`` variables are ``alpha_c`` (y = +1) and ``alpha*_c`` (y = -1); their
     gradients are ``G_c = epsilon - y_c + f_c`` and ``2 epsilon - G_c`` with
@@ -354,6 +391,7 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
     an = st.an
     fv = st.fv
     K = st.K
+    toe = sc.toe
     qdiag = st.qdiag
     beta = sc.beta
     G = sc.gp  # G of alpha_c; alpha*_c has 2 epsilon - G_c
@@ -370,8 +408,9 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
         if gmax + m2 < tol:  # the maximal violating pair is below tol: converged
             break
         qdi = qdiag[ci]
+        Ki = row_of(K, toe, toeplitz, ci)
         if st.rvalid[ci] == 0:
-            _recip_row(st, ci, n)
+            _recip_row(st, Ki, ci, n)
         j = _partner(n, ap, an, G, st.R, ci, gmax, C, two_eps, bits)
         if j == -1:
             break
@@ -382,7 +421,7 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
         gj = gj if j < n else two_eps - gj
         old_ai = ap[ci] if i < n else an[ci]
         old_aj = ap[cj] if j < n else an[cj]
-        quad = qdi + qdiag[cj] - 2.0 * K[ci, cj]
+        quad = qdi + qdiag[cj] - 2.0 * Ki[cj]
         ai, aj = clip_step(
             old_ai, old_aj, gi, gj, (i < n) == (j < n), quad if quad > 0.0 else TAU, C
         )
@@ -396,19 +435,20 @@ def solve(st: State, sc: Scratch, pr: Params, n: int) -> tuple[float, int]:
             an[cj] = aj
         dbi = (ai - old_ai) if i < n else (old_ai - ai)
         dbj = (aj - old_aj) if j < n else (old_aj - aj)
-        _step(n, G, K, ci, cj, dbi, dbj)
+        _step(n, G, Ki, row_of(K, toe, toeplitz, cj), dbi, dbj)
         i, m2 = _violator(n, ap, an, G, C, two_eps, bits)
     for c in range(n):
         fv[c] = G[c] - (epsilon - st.Py[c])
-    _snap(n, ap, an, fv, K, C)
+    _snap(n, ap, an, fv, K, toe, toeplitz, C)
     for c in range(n):
         beta[c] = ap[c] - an[c]
     return _rho(n, ap, an, st.Py, fv, C, epsilon), it
 
 
 @njit(cache=True, error_model="numpy")
-def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, C: float) -> None:
-    """Put multipliers within a relative ``SNAP`` of a bound on it (``f`` follows)."""
+def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, toe: Any, toeplitz: bool, C: float) -> None:
+    """Put multipliers within a relative ``SNAP`` of a bound on it (``f`` follows; the
+    kernel's rows as :func:`row_of` reads them)."""
     lo = SNAP * C
     hi = C - SNAP * C
     near = 0
@@ -431,7 +471,7 @@ def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, C: float) -> None:
                 else:
                     an[c] = b
                 db = sign * (b - a)
-                row = K[c]
+                row = row_of(K, toe, toeplitz, c)
                 for e in range(n):
                     fv[e] += row[e] * db
 
@@ -515,6 +555,6 @@ def fit(st: State, sc: Scratch, pr: Params, n: int, gamma: float) -> float:
     beta = sc.beta
     for c in range(n):
         beta[c] = st.ap[c] - st.an[c]
-    kernel(st, sc, n, gamma, pr.time_features)
-    rho, _ = solve(st, sc, pr, n)
+    toeplitz = kernel(st, sc, n, gamma, pr.time_features)
+    rho, _ = solve(st, sc, pr, n, toeplitz)
     return rho

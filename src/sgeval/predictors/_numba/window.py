@@ -145,6 +145,9 @@ class Scratch(NamedTuple):
     tri: Any
     """(ms (ms + 1) / 2,) fast engine: the kernel's lower triangle, row after row (its
     values, before they go to ``K``)."""
+    toe: Any
+    """(2 ms - 1,) fast engine: the row of a Toeplitz kernel as a palindrome,
+    ``toe[ms - 1 + k] = e[|k|]``, so that row ``s`` of ``K`` is ``toe[ms - 1 - s:]``."""
 
 
 class Params(NamedTuple):
@@ -220,6 +223,7 @@ def allocate(max_samples: int, dim: int, cap: int) -> tuple[State, Scratch]:
         v0=f64(ms * d),
         v1=f64(ms * d),
         tri=f64(ms * (ms + 1) // 2),
+        toe=f64(2 * ms - 1),
     )
     return state, scratch
 
