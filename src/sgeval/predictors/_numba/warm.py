@@ -437,11 +437,21 @@ def solve(st: State, sc: Scratch, pr: Params, n: int, toeplitz: bool) -> tuple[f
         dbj = (aj - old_aj) if j < n else (old_aj - aj)
         _step(n, G, Ki, row_of(K, toe, toeplitz, cj), dbi, dbj)
         i, m2 = _violator(n, ap, an, G, C, two_eps, bits)
+    # f, the coefficients and the test for multipliers near a bound in one pass
+    lo = SNAP * C
+    hi = C - SNAP * C
+    near = 0
     for c in range(n):
         fv[c] = G[c] - (epsilon - st.Py[c])
-    _snap(n, ap, an, fv, K, toe, toeplitz, C)
-    for c in range(n):
-        beta[c] = ap[c] - an[c]
+        a = ap[c]
+        b = an[c]
+        beta[c] = a - b
+        near += ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
+        near += ((b > 0.0) & (b <= lo)) | ((b >= hi) & (b < C))
+    if near > 0:  # rare
+        _snap(n, ap, an, fv, K, toe, toeplitz, C)
+        for c in range(n):
+            beta[c] = ap[c] - an[c]
     return _rho(n, ap, an, st.Py, fv, C, epsilon), it
 
 
@@ -529,15 +539,26 @@ def predict(st: State, sc: Scratch, q: Any, n: int, gamma: float, rho: float) ->
     beta = sc.beta
     total = 0.0
     if PX.shape[1] == 1:
-        # the exps in one vectorised pass, then the sum in order (as one loop would)
+        # the exps in one vectorised pass, then the sum as four interleaved partial sums:
+        # a fixed order (the same bits on every CPU) without one chain of n dependent adds
         e = sc.v1
         q0 = q[0]
         for c in range(n):
             dx = q0 - PX[c, 0]
             e[c] = exp_poly7(-gamma * (dx * dx))
-        for c in range(n):
-            total += beta[c] * e[c]
-        return total - rho
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        m = n - n % 4
+        for c in range(0, m, 4):
+            t0 += beta[c] * e[c]
+            t1 += beta[c + 1] * e[c + 1]
+            t2 += beta[c + 2] * e[c + 2]
+            t3 += beta[c + 3] * e[c + 3]
+        for c in range(m, n):
+            t0 += beta[c] * e[c]
+        return ((t0 + t1) + (t2 + t3)) - rho
     diff = sc.v1[: PX.shape[1]]
     for c in range(n):
         a = beta[c]
