@@ -145,8 +145,9 @@ def as_bounded_array(
     """:func:`as_finite_array`, also requiring ``|value| <= bound`` elementwise and at
     least ``min_ndim`` dimensions; raises :class:`InputError`."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim >= min_ndim:
-        # fast path (the evaluators' hot loop): one reduction; NaN and inf fail the test
-        top = float(np.max(np.abs(value))) if value.size else 0.0
+        # fast path (the evaluators' hot loop): one reduction (the ufunc's own, without
+        # np.max's dispatch); NaN propagates and fails the test, as does inf
+        top = float(np.maximum.reduce(np.abs(value), axis=None)) if value.size else 0.0
         if top <= bound and math.isfinite(top):
             return value
     arr = as_finite_array(name, value)

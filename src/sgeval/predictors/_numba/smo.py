@@ -6,7 +6,8 @@ Both solvers work on the ``2l`` variables of the epsilon-SVR dual, ``alpha_c``
 ``inline="always"``: each solver keeps its own loops and memory layout (the exact one
 libsvm's, the fast one vectorised), and the helpers give both the same floating-point
 operations in the same order.  The fast engine computes the intercept rule branch-free
-(``warm._rho``), with the same bits as :func:`rho_add` (``tests/predictors/test_fast_rho.py``).
+(``warm._rho``): the same bounds and count as :func:`rho_add`, and the mean summed in four
+partial sums, so within rounding of it (``tests/predictors/test_fast_rho.py``).
 """
 
 from __future__ import annotations

@@ -30,7 +30,8 @@ can differ in its last bits from a scan's; the engine's contract is its agreemen
 scikit-learn (``tests/predictors``), not a path.
 
 The two-variable step is libsvm's (:mod:`.smo`); so is the intercept rule, computed
-branch-free with the same bits (:func:`_rho`, tested against :func:`.smo.rho_add`).  The two
+branch-free, its mean in four partial sums (:func:`_rho`, tested against
+:func:`.smo.rho_add`).  The two
 working-set passes and the intercept rule's bounds pass are compiled with
 :data:`.numerics.NO_NAN` (``nnan``, ``nsz``), which changes none of their results: their
 operands are never NaN (finite inputs; kernel values in ``[0, 1]``; reciprocal
@@ -510,23 +511,38 @@ def _rho_bounds(
 
 @njit(cache=True, error_model="numpy")
 def _rho(n: int, ap: Any, an: Any, Py: Any, fv: Any, C: float, epsilon: float) -> float:
-    """libsvm's intercept rule over the 2l variables (alpha first, then alpha*): the mean
-    of ``y G`` over the free variables, else the midpoint of the bounds.
+    """libsvm's intercept rule over the 2l variables: the mean of ``y G`` over the free
+    variables, else the midpoint of the bounds.
 
-    Branch-free: the free values are summed in libsvm's order with ``+0.0`` in place of
-    the others, which changes no bit (a sum that starts at ``+0.0`` is never ``-0.0``
-    in round-to-nearest, and ``s + 0.0 == s`` for every other ``s``)."""
+    Branch-free: the free values are summed with ``+0.0`` in place of the others, in four
+    interleaved partial sums, a fixed order (so the same bits on every CPU) where
+    libsvm's one sequential sum is a chain of ``2n`` dependent adds: alpha and alpha* of
+    the even pairs, alpha and alpha* of the odd ones, then ``(s0 + s1) + (s2 + s3)``.  The
+    mean differs from libsvm's by rounding only (``tests/predictors/test_fast_rho.py``);
+    no partial sum is ``-0.0`` (each starts at ``+0.0``), as libsvm's is not."""
     ub, lb, nr_free = _rho_bounds(n, ap, an, Py, fv, C, epsilon)
     if nr_free == 0:
         return (ub + lb) / 2
-    total = 0.0
-    for c in range(n):
-        a = ap[c]
-        total += select((a > 0.0) & (a < C), epsilon - Py[c] + fv[c], 0.0)
-    for c in range(n):
-        b = an[c]
-        total += select((b > 0.0) & (b < C), -(epsilon + Py[c] - fv[c]), 0.0)
-    return total / nr_free
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    m = n - n % 2
+    for c in range(0, m, 2):
+        a0 = ap[c]
+        b0 = an[c]
+        a1 = ap[c + 1]
+        b1 = an[c + 1]
+        s0 += select((a0 > 0.0) & (a0 < C), epsilon - Py[c] + fv[c], 0.0)
+        s1 += select((b0 > 0.0) & (b0 < C), -(epsilon + Py[c] - fv[c]), 0.0)
+        s2 += select((a1 > 0.0) & (a1 < C), epsilon - Py[c + 1] + fv[c + 1], 0.0)
+        s3 += select((b1 > 0.0) & (b1 < C), -(epsilon + Py[c + 1] - fv[c + 1]), 0.0)
+    for c in range(m, n):
+        a0 = ap[c]
+        b0 = an[c]
+        s0 += select((a0 > 0.0) & (a0 < C), epsilon - Py[c] + fv[c], 0.0)
+        s1 += select((b0 > 0.0) & (b0 < C), -(epsilon + Py[c] - fv[c]), 0.0)
+    return ((s0 + s1) + (s2 + s3)) / nr_free
 
 
 # --------------------------------------------------------------------------- protocol
