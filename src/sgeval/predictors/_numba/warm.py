@@ -6,17 +6,19 @@ forecast's multipliers, in double precision, and written so that LLVM vectorises
 pass over the pairs:
 
 * working-set selection (WSS 2) is branch-free: each pass computes a candidate
-  value for every variable with ``select`` instructions and reduces int64 keys that
+  value for every pair with ``select`` instructions and reduces int64 keys that
   carry the value's order and the variable's position (:func:`.numerics.ordered_bits`),
   so one vector reduction gives the extreme and where it is.  The first pass also
   reduces the stopping rule's maximum over ``I_low``, so a converged solve ends before
   the second pass; the second maximises the objective decrease, kept positive, whose
-  bits need no reordering;
+  bits need no reordering.  The solve keeps the gradients ``G`` as one array, which the
+  passes read and each step updates;
 * the kernel uses a degree-7 polynomial ``exp`` (relative error below 7.5e-9,
   :func:`.numerics.exp_poly7`); when gamma changes every kernel entry is recomputed
-  (the lower triangle, its exps in one flat pass, mirrored; ``n`` exps with time
-  features, whose kernel is Toeplitz) and ``f`` is rebuilt in the vectorisable order
-  ``f += K_s beta_s``;
+  (the lower triangle, its exps in one flat pass, mirrored) and ``f`` is rebuilt in the
+  vectorisable order ``f += K_s beta_s``.  With time features that kernel is Toeplitz:
+  its ``n`` values stay in one palindromic row (``Scratch.toe``), whose slices are the
+  rows of ``K`` (:func:`row_of`), and no ``n x n`` matrix is written;
 * no shrinking: for ``l <= 100`` pairs a full vector pass is cheaper than the
   bookkeeping of an active set.
 
