@@ -449,13 +449,18 @@ def solve(st: State, sc: Scratch, pr: Params, n: int, toeplitz: bool) -> tuple[f
         a = ap[c]
         b = an[c]
         beta[c] = a - b
-        near += ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
-        near += ((b > 0.0) & (b <= lo)) | ((b >= hi) & (b < C))
+        near += _near_bound(a, lo, hi, C) + _near_bound(b, lo, hi, C)
     if near > 0:  # rare
         _snap(n, ap, an, fv, K, toe, toeplitz, C)
         for c in range(n):
             beta[c] = ap[c] - an[c]
     return _rho(n, ap, an, st.Py, fv, C, epsilon), it
+
+
+@njit(cache=True, inline="always")
+def _near_bound(a: float, lo: float, hi: float, C: float) -> int:
+    """1 where a multiplier lies within ``SNAP`` of a bound (``lo``, ``hi``) but not on it."""
+    return ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
 
 
 @njit(cache=True, error_model="numpy")
@@ -466,10 +471,7 @@ def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, toe: Any, toeplitz: bool, C
     hi = C - SNAP * C
     near = 0
     for c in range(n):  # branch-free test first: snapping is rare
-        a = ap[c]
-        b = an[c]
-        near += ((a > 0.0) & (a <= lo)) | ((a >= hi) & (a < C))
-        near += ((b > 0.0) & (b <= lo)) | ((b >= hi) & (b < C))
+        near += _near_bound(ap[c], lo, hi, C) + _near_bound(an[c], lo, hi, C)
     for c in range(n if near > 0 else 0):
         for sign in (1.0, -1.0):
             a = ap[c] if sign > 0.0 else an[c]
