@@ -93,25 +93,14 @@ def _kval(x: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _axpy_rows(K: Any, beta: Any, fv: Any, lo: int, n: int) -> None:
-    """``fv[:n] += sum_{s >= lo} K[s, :n] beta[s]`` in the vectorisable column order."""
+def _axpy_rows(K: Any, toe: Any, toeplitz: bool, beta: Any, fv: Any, lo: int, n: int) -> None:
+    """``fv[:n] += sum_{s >= lo} K_s beta[s]`` in the vectorisable column order, the rows
+    ``K_s`` as :func:`row_of` reads them (from ``K``, or from the one row of a Toeplitz
+    kernel in ``toe``: the same values in the same order)."""
     for s in range(lo, n):
         b = beta[s]
         if b != 0.0:
-            row = K[s]
-            for t in range(n):
-                fv[t] += row[t] * b
-
-
-@njit(cache=True, error_model="numpy")
-def _axpy_toeplitz(toe: Any, beta: Any, fv: Any, n: int) -> None:
-    """:func:`_axpy_rows` for the Toeplitz kernel held in ``toe`` (Scratch.toe): the same
-    values in the same order, read from one short row instead of ``n`` rows of ``K``."""
-    mid = toe.shape[0] // 2
-    for s in range(n):
-        b = beta[s]
-        if b != 0.0:
-            row = toe[mid - s :]
+            row = row_of(K, toe, toeplitz, s)
             for t in range(n):
                 fv[t] += row[t] * b
 
@@ -176,7 +165,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
                 toe[mid + t] = _kval(-gamma * row_d[t])
             for t in range(1, n):
                 toe[mid - t] = toe[mid + t]
-            _axpy_toeplitz(toe, beta, fv, n)
+            _axpy_rows(K, toe, True, beta, fv, 0, n)
             for s in range(n):
                 st.qdiag[s] = toe[mid]
                 st.kvalid[s] = 0  # a later call with this gamma computes them in K
@@ -188,7 +177,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
             for s in range(n):
                 for t in range(s):
                     K[t, s] = K[s, t]
-            _axpy_rows(K, beta, fv, 0, n)
+            _axpy_rows(K, sc.toe, False, beta, fv, 0, n)
         for s in range(n):
             st.qdiag[s] = K[s, s]
             st.kvalid[s] = 1
@@ -218,7 +207,7 @@ def kernel(st: State, sc: Scratch, n: int, gamma: float, time_features: bool) ->
     if nvalid == 0:
         for t in range(n):
             fv[t] = 0.0
-        _axpy_rows(K, beta, fv, 0, n)
+        _axpy_rows(K, sc.toe, False, beta, fv, 0, n)
     else:
         # pairs that entered since have alpha = alpha* = 0: only their own f is new
         for c in range(nvalid, n):
@@ -466,13 +455,11 @@ def _near_bound(a: float, lo: float, hi: float, C: float) -> int:
 @njit(cache=True, error_model="numpy")
 def _snap(n: int, ap: Any, an: Any, fv: Any, K: Any, toe: Any, toeplitz: bool, C: float) -> None:
     """Put multipliers within a relative ``SNAP`` of a bound on it (``f`` follows; the
-    kernel's rows as :func:`row_of` reads them)."""
+    kernel's rows as :func:`row_of` reads them).  Called only when :func:`solve`'s last
+    pass found such a multiplier (``_near_bound``): snapping is rare."""
     lo = SNAP * C
     hi = C - SNAP * C
-    near = 0
-    for c in range(n):  # branch-free test first: snapping is rare
-        near += _near_bound(ap[c], lo, hi, C) + _near_bound(an[c], lo, hi, C)
-    for c in range(n if near > 0 else 0):
+    for c in range(n):
         for sign in (1.0, -1.0):
             a = ap[c] if sign > 0.0 else an[c]
             b = a
